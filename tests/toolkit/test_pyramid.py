@@ -87,3 +87,42 @@ def test_bad_inputs():
 
 def test_integer_masks_are_accepted():
     np.testing.assert_array_equal(height_map(np.ones((3, 3), np.uint8)), height_map(np.ones((3, 3), bool)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    shape=st.tuples(st.integers(128, 400), st.integers(1, 40)),
+    blocked=st.sampled_from([0.0, 0.002, 0.02, 0.2]),
+    seed=st.integers(0, 2**32 - 1),
+    strips=st.integers(2, 5),
+)
+def test_heights_in_strips_equal_one_pass(shape, blocked, seed, strips):
+    # The parallel height pass cuts the rows into strips (one per thread)
+    # and passes distances across the cuts; any number of strips must give
+    # the heights of one sequential pass and of scipy's chessboard transform.
+    from scipy import ndimage
+
+    from indoortopo import _kernels
+
+    free = np.random.default_rng(seed).random(shape) >= blocked
+    fp = _kernels.pad(free)
+    one = _kernels.chessboard_height(fp, 1)
+    np.testing.assert_array_equal(_kernels.chessboard_height(fp, strips), one)
+    ring = np.zeros((shape[0] + 2, shape[1] + 2), dtype=bool)
+    ring[1:-1, 1:-1] = free
+    np.testing.assert_array_equal(one, ndimage.distance_transform_cdt(ring, metric="chessboard"))
+
+
+def test_heights_in_strips_of_one_open_hall():
+    # A hall wider than a strip: distances must cross several cuts.
+    from scipy import ndimage
+
+    from indoortopo import _kernels
+
+    free = np.ones((390, 300), dtype=bool)
+    free[200, 150] = free[5, 7] = free[389, 20] = False
+    fp = _kernels.pad(free)
+    ring = fp.astype(bool)
+    expected = ndimage.distance_transform_cdt(ring, metric="chessboard")
+    for strips in (1, 2, 3, 6):
+        np.testing.assert_array_equal(_kernels.chessboard_height(fp, strips), expected)

@@ -38,27 +38,85 @@ def pad(free):
     return out
 
 
+_FAR = 1 << 30  # "no blocked pixel seen yet" at a strip's cut
+
+
 @_jit
-def chessboard_height(fp):
+def _correct_across(h, src, stop, step):
+    """Lower rows ``src + step, src + 2 step, ...`` by distances through row ``src``.
+
+    ``h[src]`` holds distances to the blocked pixels on its side of a cut.
+    The distance of a pixel on the other side to those pixels is the best
+    over the pixels x of row ``src`` of ``L_inf(p, x) + h[x]`` (a shortest
+    8-path crosses the row), which a chamfer pass away from the row
+    computes.  It stops at the first row that it does not lower: chessboard
+    distances are 1-Lipschitz, so no later row would be lowered either.
+    """
+    cols = h.shape[1]
+    prev = h[src].copy()
+    cur = np.empty(cols, dtype=np.int32)
+    r = src + step
+    while r != stop:
+        cur[0] = 0
+        cur[cols - 1] = 0
+        for c in range(1, cols - 1):
+            cur[c] = min(prev[c - 1], prev[c], prev[c + 1]) + 1
+        for c in range(1, cols - 1):
+            cur[c] = min(cur[c], cur[c - 1] + 1)
+        for c in range(cols - 2, 0, -1):
+            cur[c] = min(cur[c], cur[c + 1] + 1)
+        lowered = False
+        for c in range(1, cols - 1):
+            if cur[c] < h[r, c]:
+                h[r, c] = cur[c]
+                lowered = True
+        if not lowered:
+            return
+        prev, cur = cur, prev
+        r += step
+
+
+@_pjit
+def chessboard_height(fp, nstrips):
     """Chessboard distance to the nearest blocked pixel, on a padded mask.
 
     Two raster passes of the 3x3 chamfer mask with unit weights, which is
     exact for the chessboard metric.  Each row is done as a vectorisable
     pass over the previous row followed by a running minimum along the row.
+    The rows are cut into ``nstrips`` strips done in parallel, each as if
+    nothing beyond its cuts were blocked; then every cut row passes its
+    distances across the cut (:func:`_correct_across`), upwards strip by
+    strip from the bottom and then downwards, which makes the result exact.
+    Those passes stop after about the height of the plan's widest space
+    across the cut, so they add little.
     """
     rows, cols = fp.shape
     h = np.zeros((rows, cols), dtype=np.int32)
-    for r in range(1, rows - 1):
-        for c in range(1, cols - 1):
-            v = min(h[r - 1, c - 1], h[r - 1, c], h[r - 1, c + 1]) + 1
-            h[r, c] = v * np.int32(fp[r, c])
-        for c in range(1, cols - 1):
-            h[r, c] = min(h[r, c], h[r, c - 1] + 1)
-    for r in range(rows - 2, 0, -1):
-        for c in range(1, cols - 1):
-            h[r, c] = min(h[r, c], min(h[r + 1, c - 1], h[r + 1, c], h[r + 1, c + 1]) + 1)
-        for c in range(cols - 2, 0, -1):
-            h[r, c] = min(h[r, c], h[r, c + 1] + 1)
+    n = rows - 2
+    s = max(1, min(nstrips, n // 64))
+    for i in nb.prange(s):
+        r0 = 1 + (n * i) // s
+        r1 = 1 + (n * (i + 1)) // s
+        for r in range(r0, r1):
+            if r == r0 and r0 > 1:
+                for c in range(1, cols - 1):
+                    h[r, c] = _FAR * np.int32(fp[r, c])
+            else:
+                for c in range(1, cols - 1):
+                    v = min(h[r - 1, c - 1], h[r - 1, c], h[r - 1, c + 1]) + 1
+                    h[r, c] = v * np.int32(fp[r, c])
+            for c in range(1, cols - 1):
+                h[r, c] = min(h[r, c], h[r, c - 1] + 1)
+        for r in range(r1 - 1, r0 - 1, -1):
+            if r < r1 - 1 or r1 == rows - 1:
+                for c in range(1, cols - 1):
+                    h[r, c] = min(h[r, c], min(h[r + 1, c - 1], h[r + 1, c], h[r + 1, c + 1]) + 1)
+            for c in range(cols - 2, 0, -1):
+                h[r, c] = min(h[r, c], h[r, c + 1] + 1)
+    for i in range(s - 1, 0, -1):
+        _correct_across(h, 1 + (n * i) // s, 0, -1)
+    for i in range(1, s):
+        _correct_across(h, (n * i) // s, rows - 1, 1)
     return h
 
 
@@ -553,11 +611,13 @@ def reduce_bbox(lookup, count, bbox, n):
 
 
 @_jit
-def _ray_exit(fp, y0, x0, dy, dx):
+def _ray_exit(fp, y0, x0, dy, dx, limit):
     """Distance along a ray from (y0, x0) to the first blocked pixel of a padded mask.
 
     Exact grid traversal (Amanatides and Woo); coordinates are unpadded
-    continuous (row, col), so pixel (r, c) covers [r, r+1) x [c, c+1).
+    continuous (row, col), so pixel (r, c) covers [r, r+1) x [c, c+1).  The
+    walk stops once the distance reaches ``limit`` and returns a value
+    ``>= limit`` then.
     """
     r = int(np.floor(y0))
     c = int(np.floor(x0))
@@ -583,54 +643,67 @@ def _ray_exit(fp, y0, x0, dy, dx):
             t = tc
             c += sc
             tc += dc
-        if not fp[r + 1, c + 1]:
+        if not fp[r + 1, c + 1] or t >= limit:
             return t
 
 
 @_jit
-def door_lines(fp, cy, cx, cdoor, nd, nangles):
+def _chord(fp, y, x, th, limit):
+    """Length of the chord of free space through (y, x) at angle th, and its two half-lengths.
+
+    Stops early (returning a length ``>= limit``) once the chord is known to be
+    at least ``limit`` long.
+    """
+    uy = np.sin(th)
+    ux = np.cos(th)
+    t1 = _ray_exit(fp, y, x, uy, ux, limit)
+    if t1 >= limit:
+        return t1, t1, 0.0
+    t2 = _ray_exit(fp, y, x, -uy, -ux, limit - t1)
+    return t1 + t2, t1, t2
+
+
+@_pjit
+def door_lines(fp, cy, cx, start, nangles):
     """Shortest chord of the free space through each door's candidate points.
 
-    For every door, over its candidate points (pixel centres at the door's
-    saddle) and ``nangles`` directions in [0, pi), find the shortest segment
-    through the point whose ends touch blocked pixels; the best direction is
-    then refined to 1/16 of the angle step.  Returns ends (nd, 2, 2) as
-    (row, col) pairs.
+    The candidates of door ``d`` are ``cy[start[d]:start[d + 1]]``,
+    ``cx[...]`` (pixel centres at the door's saddle).  Over the candidates
+    and ``nangles`` directions in [0, pi), find the shortest segment through
+    the point whose ends touch blocked pixels; the best direction is then
+    refined to 1/16 of the angle step.  Rays stop as soon as they are longer
+    than the best chord so far.  Doors are done in parallel.  Returns ends
+    (nd, 2, 2) as (row, col) pairs.
     """
-    best = np.full(nd, 1e300)
-    arg = np.zeros(nd, dtype=np.int64)
-    ang = np.zeros(nd)
+    nd = start.shape[0] - 1
     step = np.pi / nangles
-    for j in range(cy.shape[0]):
-        d = cdoor[j]
-        for k in range(nangles):
-            th = step * k
-            uy = np.sin(th)
-            ux = np.cos(th)
-            w = _ray_exit(fp, cy[j], cx[j], uy, ux) + _ray_exit(fp, cy[j], cx[j], -uy, -ux)
-            if w < best[d] - 1e-9:
-                best[d] = w
-                arg[d] = j
-                ang[d] = th
     ends = np.zeros((nd, 2, 2))
-    for d in range(nd):
-        if best[d] == 1e300:
+    for d in nb.prange(nd):
+        best = 1e300
+        arg = -1
+        ang = 0.0
+        for j in range(start[d], start[d + 1]):
+            for k in range(nangles):
+                th = step * k
+                w, _, _ = _chord(fp, cy[j], cx[j], th, best - 1e-9)
+                if w < best - 1e-9:
+                    best = w
+                    arg = j
+                    ang = th
+        if arg < 0:
             continue
-        j = arg[d]
-        th0 = ang[d]
         bw = 1e300
         for k in range(-16, 17):
-            th = th0 + step * k / 16.0
-            uy = np.sin(th)
-            ux = np.cos(th)
-            t1 = _ray_exit(fp, cy[j], cx[j], uy, ux)
-            t2 = _ray_exit(fp, cy[j], cx[j], -uy, -ux)
-            if t1 + t2 < bw - 1e-9:
-                bw = t1 + t2
-                ends[d, 0, 0] = cy[j] - t2 * uy
-                ends[d, 0, 1] = cx[j] - t2 * ux
-                ends[d, 1, 0] = cy[j] + t1 * uy
-                ends[d, 1, 1] = cx[j] + t1 * ux
+            th = ang + step * k / 16.0
+            w, t1, t2 = _chord(fp, cy[arg], cx[arg], th, bw - 1e-9)
+            if w < bw - 1e-9:
+                bw = w
+                uy = np.sin(th)
+                ux = np.cos(th)
+                ends[d, 0, 0] = cy[arg] - t2 * uy
+                ends[d, 0, 1] = cx[arg] - t2 * ux
+                ends[d, 1, 0] = cy[arg] + t1 * uy
+                ends[d, 1, 1] = cx[arg] + t1 * ux
     return ends
 
 

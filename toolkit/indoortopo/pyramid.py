@@ -10,6 +10,7 @@ distance to the nearest blocked pixel, so layer ``tau`` is ``height > tau``.
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numba
 import numpy as np
 from scipy import ndimage
 
@@ -96,7 +97,9 @@ def height_map(free):
     the height is the chessboard distance to the nearest blocked pixel, with
     the outside of the image blocked.  It is computed by two raster passes of
     the unit 3x3 chamfer mask, which is exact for the chessboard metric
-    (Rosenfeld and Pfaltz 1966), in O(rows * cols).
+    (Rosenfeld and Pfaltz 1966), in O(rows * cols).  The rows are cut into
+    one strip per thread; each strip is done on its own and the cut rows then
+    pass their distances across the cuts, which gives the same heights.
 
     References
     ----------
@@ -150,7 +153,7 @@ def contraction_pyramid(free):
     (3, 3)
     """
     free = _validate.free_mask(free)
-    padded = _kernels.chessboard_height(_kernels.pad(free))
+    padded = _kernels.chessboard_height(_kernels.pad(free), numba.get_num_threads())
     height = padded[1:-1, 1:-1]
     return Pyramid(free=free, height=height, levels=int(height.max()), _padded=padded)
 

@@ -263,7 +263,10 @@ def _doors(tree, lut, n, fp):
     # The door line is the shortest chord of free space through the door's
     # saddle (its pixels of the highest pass height): wall to wall.
     cand = lv == clearance[piece]
-    ends = _kernels.door_lines(fp, rows[cand] + 0.5, cols[cand] + 0.5, piece[cand], nd, _ANGLES)
+    cand = np.flatnonzero(cand)
+    cand = cand[np.argsort(piece[cand], kind="stable")]
+    cstart = np.r_[0, np.cumsum(np.bincount(piece[cand], minlength=nd))]
+    ends = _kernels.door_lines(fp, rows[cand] + 0.5, cols[cand] + 0.5, cstart, _ANGLES)
     pkey = key[by_piece][bounds]
     return Doors(
         room_a=(pkey // (n + 1)).astype(np.int32), room_b=(pkey % (n + 1)).astype(np.int32),
