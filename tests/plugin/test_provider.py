@@ -8,7 +8,7 @@ ALG_IDS = ("indoortopo:rooms", "indoortopo:tree", "indoortopo:pyramid",
            "indoortopo:hotspots", "indoortopo:autocorrelation",
            "indoortopo:train_room_classifier", "indoortopo:predict_rooms",
            "indoortopo:guidance", "indoortopo:building_rooms", "indoortopo:building_route",
-           "indoortopo:alternatives")
+           "indoortopo:building_hotspots", "indoortopo:alternatives")
 
 
 def test_provider_registered_with_all_algorithms(plugin):

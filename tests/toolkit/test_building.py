@@ -1,7 +1,6 @@
 """Multi-floor buildings: file format, validation, vertical adjacency, routes across floors, CLI."""
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -26,28 +25,8 @@ from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, FloorplanError, FormatError, InputFileError
 from indoortopo.routing import Router
 
-SQ2 = math.sqrt(2)
-ROWS, COLS = 12, 42
+from office_building import ELEVATOR, ROOM_A, ROOM_B, SQ2, STAIRS, office, xy
 
-
-def office():
-    """A corridor (rows 1-3, cols 1-40) with room A (rows 5-10, cols 5-12, door at (4, 8))
-    and room B (rows 5-10, cols 30-37, door at (4, 34))."""
-    free = np.zeros((ROWS, COLS), dtype=bool)
-    free[1:4, 1:41] = True
-    free[5:11, 5:13] = True
-    free[5:11, 30:38] = True
-    free[4, 8] = free[4, 34] = True
-    return free
-
-
-def xy(r, c):
-    """Map point of pixel (r, c) of a floorplan_from_array plan with pixel_size 1 (y up)."""
-    return (c + 0.5, ROWS - r - 0.5)
-
-
-STAIRS, ELEVATOR = (2, 2), (2, 39)
-ROOM_A, ROOM_B = (7, 8), (7, 34)
 
 
 def two_floors(*, cost=5.0, plans=None):

@@ -19,7 +19,30 @@ examples:
   indoortopo building validate building.yaml
   indoortopo building rooms building.yaml -o building.gpkg
   indoortopo building route building.yaml --from 413010 5317990 F1 --to 413010 5317990 F2 \\
-      --step-free -o route.gpkg --text steps.txt --max-instructions 5"""
+      --step-free -o route.gpkg --text steps.txt --max-instructions 5
+  indoortopo building hotspots building.yaml --events fixes.gpkg -o hot.gpkg --report hot.html"""
+
+_ROUTE_EPILOG = """\
+waypoints:
+  --via X Y FLOOR (repeatable) visits the waypoints in order; the route is the
+  shortest routes between consecutive points joined (its cost is their sum).
+
+alternative routes:
+  --alternatives K writes up to K distinct routes to layer 'routes', one feature
+  per floor leg, with the route's rank in field 'route' (1 = shortest), the
+  connectors ridden ('connectors'), alt_leg (the leg taken from a single-floor
+  alternative, 0 for none), cost_ratio and sharing (with the shortest route).
+  Routes are distinct when they ride other connectors, or when a floor leg
+  shares at most --max-sharing (0.8) of its length with the same leg of a kept
+  route.  --method connectors varies only the connectors; penalty-topology
+  (default), penalty, plateau and plateau-height also vary the floor legs (as
+  indoortopo route --alternatives does on one floor).
+
+examples:
+  indoortopo building route building.yaml --from 413010 5317990 F1 --to 413040 5317980 F1 \\
+      --via 413030 5317985 F2 -o route.gpkg
+  indoortopo building route building.yaml --from 413010 5317990 F1 --to 413040 5317980 F2 \\
+      --alternatives 3 -o alternatives.gpkg"""
 
 
 def add_parser(subparsers, reading_options):
@@ -35,7 +58,9 @@ def add_parser(subparsers, reading_options):
                        description="Check the building file: missing or unreadable rasters, floors "
                                    "that cannot be aligned, connectors in a wall, on a floor they "
                                    "do not serve or serving unknown floors, floors no connector "
-                                   "reaches.  Exit status 2 if there is an error.")
+                                   "reaches.  A floor in another CRS than the first floor's is "
+                                   "reprojected onto the first floor's grid, reported as info.  "
+                                   "Exit status 2 if there is an error.")
     v.add_argument("building", metavar="BUILDING.yaml")
     v.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     v.set_defaults(run=run_validate)
@@ -51,16 +76,22 @@ def add_parser(subparsers, reading_options):
     r.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     r.set_defaults(run=run_rooms)
 
-    t = sub.add_parser("route", help="shortest route between points on any floors",
+    t = sub.add_parser("route", help="shortest (or alternative) routes between points on any floors",
                        description="Shortest route from (X, Y, FLOOR) to (X, Y, FLOOR) through the "
-                                   "building's connectors.  Writes layer 'routes' (one line per "
-                                   "floor leg: floor, length, cost, connector at each end, "
-                                   "instruction, total_len, total_cost) and 'connectors'.")
+                                   "building's connectors, optionally through waypoints (--via), "
+                                   "or up to K distinct routes (--alternatives K).  Writes layer "
+                                   "'routes' (one line per floor leg: floor, length, cost, "
+                                   "connector at each end, instruction, total_len, total_cost) and "
+                                   "'connectors'.",
+                       epilog=_ROUTE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("building", metavar="BUILDING.yaml")
     t.add_argument("--from", dest="start", nargs="*", required=True, metavar="X Y FLOOR",
                    help="start point (map coordinates) and floor id")
     t.add_argument("--to", dest="goal", nargs="*", required=True, metavar="X Y FLOOR",
                    help="goal point (map coordinates) and floor id")
+    t.add_argument("--via", action="append", nargs="*", metavar="X Y FLOOR",
+                   help="waypoint (map coordinates) and floor id, visited in the order given "
+                        "(repeat for more)")
     t.add_argument("--weighting", default="height", choices=("height", "plain", "blend"),
                    help="edge weights (default: height)")
     t.add_argument("--blend", type=float, default=0.5, metavar="B",
@@ -79,6 +110,23 @@ def add_parser(subparsers, reading_options):
     t.add_argument("--max-instructions", type=int, default=5, metavar="N",
                    help="walking steps for --text, shared by the floor legs (at least one per "
                         "leg); floor changes come on top (default 5)")
+    g = t.add_argument_group("alternative routes")
+    g.add_argument("--alternatives", type=int, metavar="K",
+                   help="write up to K distinct routes (field 'route' = rank) instead of one")
+    g.add_argument("--method", default="penalty-topology",
+                   choices=("connectors", "penalty-topology", "penalty", "plateau", "plateau-height"),
+                   help="connectors: vary only the connectors; otherwise also the floor legs, "
+                        "with this single-floor method (default: penalty-topology)")
+    g.add_argument("--distinct", default="rooms", metavar="RULE",
+                   help="single-floor rule for the floor legs: rooms | components:TAU | "
+                        "sequence:TAU | jaccard:J (default: rooms)")
+    g.add_argument("--max-stretch", type=float, default=1.25, metavar="S",
+                   help="largest length / optimal length of a varied floor leg (default 1.25; 0: no limit)")
+    g.add_argument("--max-sharing", type=float, default=0.8, metavar="F",
+                   help="routes on the same connectors are distinct when a floor leg shares at most "
+                        "this share of its length with a kept route (default 0.8)")
+    g.add_argument("--max-cost-ratio", type=float, metavar="R",
+                   help="drop routes costing more than R times the shortest (default: no limit)")
     t.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     t.set_defaults(run=run_route)
 
@@ -101,6 +149,9 @@ def add_parser(subparsers, reading_options):
     h.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     h.add_argument("--method", default="merge", help="room method: merge (default) or paper")
     h.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
+    h.add_argument("--report", metavar="REPORT.html",
+                   help="also write the HTML report: a section per floor (Gi* map, hot and cold "
+                        "rooms) and one for the whole building (totals, Moran's I, weights)")
     h.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     h.set_defaults(run=run_hotspots)
     return p
@@ -115,7 +166,8 @@ def _node(values, option):
     from ._cli_route import _number
     if not values or len(values) != 3:
         raise ArgumentError(f"{option} needs X Y FLOOR (two map coordinates and a floor id), "
-                            f"got {len(values or [])} value(s): {' '.join(values or [])}")
+                            f"got {len(values or [])} value(s): {' '.join(values or [])}"
+                            + ("; repeat --via for each waypoint" if option == "--via" else ""))
     return (_number(values[0], option), _number(values[1], option), values[2])
 
 
@@ -125,11 +177,12 @@ def run_validate(args, progress):
     for pr in problems:
         print(str(pr))
     errors = [p for p in problems if p.severity == "error"]
+    warnings = [p for p in problems if p.severity == "warning"]
     if errors:
         from .errors import FormatError
         raise FormatError(f"{args.building}: {len(errors)} error(s), "
-                          f"{len(problems) - len(errors)} warning(s); see above")
-    print(f"{args.building}: ok ({len(problems)} warning(s))")
+                          f"{len(warnings)} warning(s); see above")
+    print(f"{args.building}: ok ({len(warnings)} warning(s))")
     return problems
 
 
@@ -153,6 +206,9 @@ def run_route(args, progress):
     from .building import BuildingRouter, connector_layer, load_building, route_legs_layer
     start = _node(args.start, "--from")
     goal = _node(args.goal, "--to")
+    via = [_node(v, "--via") for v in (args.via or [])]
+    if args.alternatives is not None:
+        return _run_alternatives(args, progress, start, goal, via)
     io.check_output_path(args.output, "vector")
     if args.text:
         io.check_output_path(args.text, "text")
@@ -165,7 +221,7 @@ def run_route(args, progress):
     router = BuildingRouter(b, weighting=args.weighting, blend=args.blend, step_free=args.step_free,
                             prefer_elevators=args.prefer_elevators, stairs_penalty=args.stairs_penalty,
                             snap_tolerance=args.snap_tolerance)
-    route = router.route(start, goal)
+    route = router.route(start, goal, via=via)
     written = io.write_layers(args.output, {"routes": route_legs_layer(route, b),
                                             "connectors": connector_layer(b)})
     if args.text:
@@ -183,19 +239,71 @@ def run_route(args, progress):
     return route
 
 
+def _run_alternatives(args, progress, start, goal, via):
+    from . import io
+    from .alternatives import parse_distinct
+    from .building import BuildingRouter, building_alternatives_layer, connector_layer, load_building
+    if args.alternatives < 1:
+        raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}; "
+                            "3 suits most people")
+    for flag, given in (("--via", via), ("--text", args.text)):
+        if given:
+            raise ArgumentError(f"{flag} is not available with --alternatives; run the single "
+                                "route without --alternatives for it")
+    parse_distinct(args.distinct)
+    if args.max_stretch != 0 and not args.max_stretch >= 1:
+        raise ArgumentError(f"--max-stretch must be >= 1 (or 0: no limit), got {args.max_stretch}")
+    if not 0 <= args.max_sharing <= 1:
+        raise ArgumentError(f"--max-sharing must be in [0, 1], got {args.max_sharing}; 0.8 is the default")
+    if args.max_cost_ratio is not None and not args.max_cost_ratio >= 1:
+        raise ArgumentError(f"--max-cost-ratio must be >= 1 (no route costs less than the shortest), "
+                            f"got {args.max_cost_ratio}")
+    io.check_output_path(args.output, "vector")
+    progress(0.0, f"reading {args.building}")
+    b = load_building(args.building)
+    progress(0.1, "routing")
+    router = BuildingRouter(b, weighting=args.weighting, blend=args.blend, step_free=args.step_free,
+                            prefer_elevators=args.prefer_elevators, stairs_penalty=args.stairs_penalty,
+                            snap_tolerance=args.snap_tolerance)
+    alts = router.alternatives(start, goal, k=args.alternatives, method=args.method,
+                               distinct=args.distinct,
+                               max_stretch=None if args.max_stretch == 0 else args.max_stretch,
+                               max_sharing=args.max_sharing, max_cost_ratio=args.max_cost_ratio,
+                               progress=_validate_sub(progress, 0.1, 0.9))
+    written = io.write_layers(args.output, {"routes": building_alternatives_layer(alts, b),
+                                            "connectors": connector_layer(b)})
+    for a in alts.routes:
+        how = "the " + " then ".join(a.connectors) if a.connectors else "no floor change"
+        other = f", floor leg {a.leg + 1} varied" if a.leg >= 0 else ""
+        print(f"#{a.rank} via {how}{other}: {a.route.length:.6g} map units, cost {a.cost:.6g} "
+              f"(x{a.cost_ratio:.3f}), sharing {a.sharing:.2f}")
+    print(f"{alts.count} of {args.alternatives} routes ({args.method})")
+    progress(1.0, "wrote " + ", ".join(str(w) for w in written))
+    return alts
+
+
 def run_hotspots(args, progress):
-    from . import io, stats
+    from . import io, report, stats
     from .building import building_hotspots, building_rooms, floor_summary, load_building
     io.check_output_path(args.output, "vector")
+    if args.report:
+        report.check_report_path(args.report)
     progress(0.0, f"reading {args.building}")
     b = load_building(args.building)
     events = stats.read_events(args.events) if args.events else None
     rooms = building_rooms(b, method=args.method, progress=_validate_sub(progress, 0.0, 0.6))
     progress(0.6, "statistics")
+    provenance = {"building_file": str(args.building)}
+    if args.events:
+        provenance["events_file"] = str(args.events)
     result = building_hotspots(rooms, events, field=args.field, floor_field=args.floor_field,
                                vertical=not args.no_vertical, weights=args.weights,
-                               permutations=args.permutations, seed=args.seed)
+                               permutations=args.permutations, seed=args.seed,
+                               provenance=provenance)
     written = stats.write_hotspots(result, args.output)
+    if args.report:
+        progress(0.9, "writing the HTML report")
+        written.append(report.write_building_report(result, args.report, brooms=rooms))
     print(floor_summary(result).to_string(index=False))
     progress(1.0, "wrote " + ", ".join(str(w) for w in written))
     return result

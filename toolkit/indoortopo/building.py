@@ -7,7 +7,9 @@ points or polygons in map coordinates, with the floors they serve).
 Topology is extracted per floor in 2D (:func:`building_rooms`); connectors
 add *vertical adjacency* edges between the rooms they join, and
 :class:`BuildingRouter` finds routes from ``(x, y, floor)`` to ``(x, y,
-floor)`` through connectors.
+floor)`` through connectors, optionally through waypoints (``via``), and
+:func:`building_alternatives` up to ``k`` distinct routes (other connectors,
+other corridors; the rules are in :mod:`indoortopo._building_alternatives`).
 
 The building file
 -----------------
@@ -26,7 +28,26 @@ relative to the file::
         level: 1
         elevation: 3.5
         raster: sample_floor2.tif
+        # crs: EPSG:25832          # optional: CRS of a raster that has none (PNG + world file)
     connectors: sample_connectors.geojson   # a vector file, or a list (below)
+
+The first floor sets the building's CRS and grid.  A floor in the same CRS
+keeps its own raster, whatever its origin and pixel size: floors meet only
+through connectors in map coordinates, so nothing needs resampling.  A floor
+in another CRS is reprojected onto the first floor's grid (its transform,
+shape and CRS; nearest neighbour, blocked outside the floor's raster), and
+its ``Floor.reprojected`` and ``Floorplan.source`` say so (``building
+validate`` reports it as *info*).  The floors cannot be aligned -- an error
+naming the floor, both CRSs and the fix -- when one has a CRS and another
+has none, when there is no transformation between the CRSs, when less than
+half of the floor's walkable area lies on the first floor's raster (a
+warning when any of it is cut off), or when the first floor's pixels are
+more than twice as large as the floor's (resampling would close doors; warp
+the floor into the building's CRS at its own resolution instead, e.g. with
+``gdalwarp -t_srs``).  Floors without a CRS must all be in one local frame.
+``crs`` gives the CRS of a georeferenced raster that has none, e.g. a PNG
+with a world file; it cannot contradict a raster's own CRS, and it needs
+map coordinates (not pixel units or ``pixel_size``).
 
 Connectors are features with the properties ``id`` (text), ``kind``
 (``stairs``, ``elevator`` or ``ramp``), ``floors`` (the floor ids it serves:
@@ -36,7 +57,9 @@ walking-equivalent metres, default, or ``s`` seconds), ``step_free``
 (default: true for elevators and ramps, false for stairs) and ``floor``
 (the floor the feature is drawn on: features with the same ``id`` and
 different ``floor`` give the connector's shape per floor).  The geometry is
-a point or a polygon in the floors' CRS.  A GeoJSON file is read with the
+a point or a polygon in map coordinates of the building's CRS (the first
+floor's), also on floors that were reprojected; a connector layer is not
+reprojected, whatever CRS its file declares.  A GeoJSON file is read with the
 standard library; other formats (GeoPackage, shapefile) through geopandas.
 Inline, a connector is a mapping with the same keys plus ``x`` and ``y``
 (a point) or ``polygon`` (a list of ``[x, y]``)::
@@ -69,8 +92,17 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import LineString, Point, Polygon, shape
 
+from . import _align
 from . import _routing_kernels as _rk
 from . import _validate
+from ._building_alternatives import (
+    ALTERNATIVE_METHODS,
+    MAX_SHARING,
+    BuildingAlternative,
+    BuildingAlternatives,
+    building_alternatives,
+    building_alternatives_layer,
+)
 from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_building
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
 from .io import Floorplan, read_floorplan
@@ -83,7 +115,8 @@ __all__ = ["Floor", "Connector", "Building", "Problem", "BuildingRooms", "Buildi
            "load_building", "validate_building", "read_connectors", "connectors_from_frame",
            "building_rooms", "building_route", "connector_layer", "route_legs_layer",
            "building_room_graph", "building_hotspots", "floor_summary", "guide_building",
-           "BuildingInstruction", "BuildingGuidance"]
+           "BuildingInstruction", "BuildingGuidance", "building_alternatives", "BuildingAlternatives",
+           "BuildingAlternative", "building_alternatives_layer", "ALTERNATIVE_METHODS", "MAX_SHARING"]
 
 CONNECTOR_KINDS = ("stairs", "elevator", "ramp")
 """Kinds of connectors."""
@@ -128,12 +161,17 @@ class Floor:
     elevation : float
         Floor height above the building's datum, metres.
     plan : Floorplan
+    reprojected : str
+        Empty if the plan is used as read; otherwise how :class:`Building`
+        reprojected it onto the first floor's grid (from which CRS, pixel
+        sizes, any walkable area cut off).  Set by :class:`Building`.
     """
 
     id: str
     level: int
     elevation: float
     plan: Floorplan
+    reprojected: str = ""
 
     def __post_init__(self):
         if not isinstance(self.id, str) or not self.id:
@@ -147,6 +185,9 @@ class Floor:
         if not isinstance(self.plan, Floorplan):
             raise ArgumentError(f"floor {self.id!r}: plan must be an indoortopo.io.Floorplan, "
                                 f"got {type(self.plan).__name__}")
+        if not isinstance(self.reprojected, str):
+            raise ArgumentError(f"floor {self.id!r}: reprojected must be text, "
+                                f"got {type(self.reprojected).__name__}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,7 +261,8 @@ class Problem:
 
     Attributes
     ----------
-    severity : {"error", "warning"}
+    severity : {"error", "warning", "info"}
+        ``info`` says what was done (a floor reprojected) and needs no fix.
     where : str
         ``"file"``, ``"floor F0"`` or ``"connector S1"``.
     message : str
@@ -264,16 +306,46 @@ def _bounds(plan):
     return xy[:, 0].min(), xy[:, 1].min(), xy[:, 0].max(), xy[:, 1].max()
 
 
+def _align_floor(floor, first):
+    """``floor`` (in another CRS than ``first``) on the first floor's grid: (Floor, problems).
+
+    Raises FloorplanError when it cannot be aligned (see the module docstring).
+    """
+    if floor.plan.crs is None or first.plan.crs is None:
+        missing, other = (floor, first) if floor.plan.crs is None else (first, floor)
+        role = " (the first floor, which sets the building's CRS)" if missing is first else ""
+        name = _crs_name(other.plan.crs)
+        raise FloorplanError(
+            f"floor {missing.id!r}{role} has no CRS but floor {other.id!r} is in {name}, so floor "
+            f"{floor.id!r} cannot be reprojected onto the grid of floor {first.id!r}; the floors cannot be "
+            f"aligned: georeference the raster of floor {missing.id!r} in {name} (a GeoTIFF with a CRS), or "
+            f"give a raster with a world file its CRS with 'crs: {name}' on floor {missing.id!r} in "
+            "the building file")
+    aligned = _align.onto_grid(floor.plan, first.plan, floor=floor.id, target_floor=first.id)
+    problems = []
+    if aligned.lost_pixels:
+        problems.append(Problem(
+            "warning", f"floor {floor.id}",
+            f"{_align.percent(aligned.lost)} of its walkable area ({aligned.lost_pixels} pixels) lies outside "
+            f"the raster of floor {first.id!r} and was cut off when it was reprojected onto that grid; extend "
+            f"the raster of floor {first.id!r} (the first floor sets the building's grid) or list the largest "
+            "floor first"))
+    return Floor(floor.id, floor.level, floor.elevation, aligned.plan, reprojected=aligned.note), problems
+
+
 class Building:
     """Floors and the connectors between them.
 
     Parameters
     ----------
     floors : sequence of Floor
-        Unique ids; all in the same CRS (or all without one) and
-        overlapping in map coordinates.
+        Unique ids, overlapping in map coordinates.  The first floor sets
+        the building's CRS and grid; a floor in another CRS is reprojected
+        onto that grid (see "The building file" in the module docstring),
+        so ``building.floors`` then holds a new :class:`Floor` for it, with
+        ``reprojected`` set.  Floors without a CRS must all be in one frame.
     connectors : sequence of Connector
-        Unique ids.
+        Unique ids; geometry in the building's CRS.
     name : str
     walking_speed : float
         Metres per second for connector costs in seconds.
@@ -281,7 +353,9 @@ class Building:
     Raises
     ------
     FloorplanError
-        The floors cannot be aligned: different CRSs, or no overlap.
+        The floors cannot be aligned: a CRS on some floors only, no
+        transformation between the CRSs, no (or too little) overlap, or a
+        first floor far coarser than a floor to reproject onto its grid.
     ArgumentError
         Duplicate ids, no floors, bad walking speed.
 
@@ -327,18 +401,21 @@ class Building:
             raise ArgumentError(f"walking_speed must be a number of metres per second > 0, got {walking_speed!r}")
         first = floors[0]
         b0 = _bounds(first.plan)
+        aligned, align_problems = [first], []
         for f in floors[1:]:
             if not _same_crs(f.plan.crs, first.plan.crs):
-                raise FloorplanError(
-                    f"floor {f.id!r} is in {_crs_name(f.plan.crs)} but floor {first.id!r} is in "
-                    f"{_crs_name(first.plan.crs)}; the floors cannot be aligned: reproject the rasters "
-                    "to one CRS (e.g. gdalwarp -t_srs) or georeference them alike")
+                f, probs = _align_floor(f, first)
+                aligned.append(f)
+                align_problems.extend(probs)
+                continue
+            aligned.append(f)
             b = _bounds(f.plan)
             if b[0] >= b0[2] or b[2] <= b0[0] or b[1] >= b0[3] or b[3] <= b0[1]:
                 raise FloorplanError(
                     f"floor {f.id!r} (x {b[0]:.10g}..{b[2]:.10g}, y {b[1]:.10g}..{b[3]:.10g}) does not overlap "
                     f"floor {first.id!r} (x {b0[0]:.10g}..{b0[2]:.10g}, y {b0[1]:.10g}..{b0[3]:.10g}) in map "
                     "coordinates; the floors cannot be aligned: georeference them in one frame")
+        floors = tuple(aligned)
         self.floors = floors
         self.connectors = connectors
         self.name = str(name)
@@ -347,7 +424,7 @@ class Building:
         self._floor = {f.id: f for f in floors}
         self._conn = {c.id: c for c in connectors}
         self._access = {}
-        self._problems = []
+        self._problems = align_problems
         self._check_connectors()
 
     def __repr__(self):
@@ -361,7 +438,7 @@ class Building:
 
     @property
     def crs(self):
-        """WKT of the floors' CRS (None without)."""
+        """WKT of the building's CRS, the first floor's (None without); connectors are in it."""
         return self.floors[0].plan.crs
 
     def floor(self, floor_id):
@@ -688,6 +765,37 @@ def _inline_connectors(items, where):
 _READ_KEYS = ("band", "free_threshold", "invert", "pixel_size")
 
 
+def _floor_crs(plan, value, opts):
+    """``plan`` with the CRS of a floor's ``crs`` key (FormatError if it cannot have it)."""
+    from rasterio.crs import CRS
+    from rasterio.errors import CRSError
+    key = f"'crs: {value}'"
+    wkt = None
+    if isinstance(value, (str, int)) and not isinstance(value, bool) and str(value).strip():
+        try:
+            wkt = CRS.from_user_input(value).to_wkt() or None
+        except (CRSError, TypeError, ValueError):
+            wkt = None
+    if wkt is None:
+        raise FormatError(f"{key} is not a coordinate reference system; give 'EPSG:nnnn' or WKT")
+    name = _crs_name(wkt)
+    if plan.crs is not None:
+        if _same_crs(plan.crs, wkt):
+            return plan
+        raise FormatError(f"{key} contradicts the raster's own CRS, {_crs_name(plan.crs)}; remove the "
+                          "key (a floor in another CRS than the first floor's is reprojected onto its grid) "
+                          "or fix the raster's CRS")
+    if "pixel_size" in opts:
+        raise FormatError(f"{key} cannot be combined with pixel_size: pixel_size gives a local frame with "
+                          f"its origin at (0, 0), not map coordinates in {name}; georeference the raster with "
+                          "a world file instead")
+    if plan.transform.is_identity:
+        raise FormatError(f"{key}: the raster has no georeferencing (pixel units), so it has no map "
+                          f"coordinates in {name}; add a world file beside it (or georeference it, e.g. with "
+                          "the QGIS Georeferencer)")
+    return Floorplan(plan.free, plan.transform, wkt, f"{plan.source}, crs {name} from the building file")
+
+
 def _parse(path):
     """(Building or None, problems); raises only when the file itself is unreadable."""
     p, spec = _read_spec(path)
@@ -718,6 +826,12 @@ def _parse(path):
         except Exception as exc:  # every reading error becomes a problem
             problems.append(Problem("error", where, f"cannot read {rp}: {exc}"))
             continue
+        if fs.get("crs") is not None:
+            try:
+                plan = _floor_crs(plan, fs["crs"], opts)
+            except FormatError as exc:
+                problems.append(Problem("error", where, f"raster {rp.name}: {exc}"))
+                continue
         level = fs.get("level", i)
         elev = fs.get("elevation")
         try:
@@ -747,6 +861,8 @@ def _parse(path):
             building = Building(floors, connectors, name=spec.get("name", p.stem),
                                 walking_speed=spec.get("walking_speed", DEFAULT_WALKING_SPEED),
                                 source=str(p))
+            problems.extend(Problem("info", f"floor {f.id}", f.reprojected)
+                            for f in building.floors if f.reprojected)
             problems.extend(building.problems())
         except (ArgumentError, FloorplanError) as exc:
             problems.append(Problem("error", "building", str(exc)))
@@ -759,6 +875,8 @@ def validate_building(path):
     Reports missing or unreadable rasters, floors that cannot be aligned,
     malformed connectors, connectors in a wall, serving unknown floors or
     drawn on a floor they do not serve, and floors no connector reaches.
+    Floors reprojected onto the first floor's grid are listed as ``info``
+    (and as a warning if some of their walkable area was cut off).
 
     Raises
     ------
@@ -779,7 +897,8 @@ def load_building(path):
     ------
     FormatError
         The file has errors (all are listed; ``indoortopo building validate``
-        shows them too).  Warnings (a floor without connectors) do not raise.
+        shows them too).  Warnings (a floor without connectors) and info (a
+        floor reprojected) do not raise.
     """
     building, problems = _parse(path)
     errors = [pr for pr in problems if pr.severity == "error"]
@@ -989,7 +1108,11 @@ class Leg:
     from_connector, to_connector : str
         Connector id at each end ("" at the route's start / goal).
     route : Route or None
-        The floor router's route (None for a one-pixel leg).
+        The floor router's route (None for a one-pixel leg); through the
+        leg's waypoints (its ``via``) when it has some.
+    waypoints : tuple of int
+        1-based numbers of the route's waypoints (``BuildingRoute.via``)
+        the leg passes, in order (empty for most legs).
     """
 
     floor: str
@@ -999,6 +1122,7 @@ class Leg:
     from_connector: str
     to_connector: str
     route: object = None
+    waypoints: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -1036,6 +1160,8 @@ class BuildingRoute:
     router : BuildingRouter or None
         The router that found the route (its floor routers serve
         :func:`guide_building`).
+    via : tuple of (x, y, floor)
+        The waypoints visited between ``start`` and ``goal``, in order.
     """
 
     legs: tuple
@@ -1051,6 +1177,7 @@ class BuildingRoute:
     goal: tuple
     instructions: tuple
     router: object = field(default=None, repr=False)
+    via: tuple = ()
 
 
 def _node_point(value, name):
@@ -1184,35 +1311,111 @@ class BuildingRouter:
     def _usable(self, cid):
         return self.building.connector(cid).step_free or not self.step_free
 
-    def route(self, start, goal):
-        """Shortest route from ``start = (x, y, floor)`` to ``goal = (x, y, floor)``.
+    def route(self, start, goal, *, via=()):
+        """Shortest route from ``start`` through ``via`` (in order) to ``goal``.
+
+        Parameters
+        ----------
+        start, goal : (x, y, floor)
+            Map coordinates in the floors' CRS and a floor id.
+        via : sequence of (x, y, floor)
+            Waypoints, visited in order (as ``via`` of
+            :meth:`indoortopo.routing.Router.route`, with a floor each).
 
         Returns
         -------
         BuildingRoute
+            The shortest routes between consecutive points, joined: its
+            cost is the sum of theirs.  The two legs that meet at a waypoint
+            are one leg (a floor visit) through it, so a leg may pass
+            waypoints (``Leg.waypoints``).
 
         Raises
         ------
         ArgumentError
             Unknown floor, a point off the walkable floor, or no route: the
-            goal floor has no (step-free) connector, or none is reachable.
+            floor of the goal (or of a waypoint) has no (step-free)
+            connector, or none is reachable.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from indoortopo.io import floorplan_from_array
+        >>> free = np.zeros((6, 12), bool); free[1:5, 1:11] = True
+        >>> plan = floorplan_from_array(free, pixel_size=1.0)
+        >>> b = Building([Floor("F0", 0, 0.0, plan), Floor("F1", 1, 3.0, plan)],
+        ...              [Connector("S1", "stairs", ["F0", "F1"], Point(9.5, 2.5), cost=5.0)])
+        >>> br = BuildingRouter(b, weighting="plain")
+        >>> r = br.route((1.5, 2.5, "F0"), (1.5, 2.5, "F0"), via=[(5.5, 2.5, "F1")])
+        >>> [leg.floor for leg in r.legs], r.legs[1].waypoints, r.length, r.cost
+        (['F0', 'F1', 'F0'], (1,), 24.0, 34.0)
+        >>> r.instructions[2]
+        'on floor F1, walk 8.0 m via waypoint 1 to the stairs S1'
         """
+        try:
+            via = list(via)
+        except TypeError:
+            raise ArgumentError(f"via must be a sequence of (x, y, floor) waypoints, got {via!r}") from None
+        names = ["start"] + [f"via point {i + 1}" for i in range(len(via))] + ["goal"]
+        points = self._points([start, *via, goal], names)
+        stops = []
+        for i in range(1, len(points)):
+            prep = self._prepare(points[i - 1], points[i], names[i - 1], names[i])
+            part = self._stops(self._path(prep), points[i - 1], points[i],
+                               i - 1 if i > 1 else 0, i if i < len(points) - 1 else 0)
+            stops.extend(part if i == 1 else part[1:])
+        return self._assemble(stops, points[0], points[-1], tuple(points[1:-1]))
+
+    def alternatives(self, start, goal, *, k=3, method="penalty-topology", distinct="rooms",
+                     max_stretch=1.25, max_sharing=MAX_SHARING, max_cost_ratio=None, progress=None):
+        """Up to ``k`` distinct routes from ``start`` to ``goal``, ranked by cost.
+
+        See :func:`building_alternatives` (the same, with this router's
+        options; its floor routers and connector distances are reused).
+
+        Returns
+        -------
+        BuildingAlternatives
+        """
+        from ._building_alternatives import alternatives_for
+        return alternatives_for(self, start, goal, k=k, method=method, distinct=distinct,
+                                max_stretch=max_stretch, max_sharing=max_sharing,
+                                max_cost_ratio=max_cost_ratio, progress=progress)
+
+    def _points(self, values, names):
+        """(x, y, floor id) of every point, each snapped once to check it (ArgumentError)."""
+        out = []
+        for v, n in zip(values, names):
+            x, y, f = _node_point(v, n)
+            f = self.building.floor(f).id
+            self.router(f).snap((x, y), n)
+            out.append((x, y, f))
+        return out
+
+    def _prepare(self, a, z, name_a="start", name_z="goal"):
+        """The searches of one query from point ``a`` to point ``z`` (floor checks first)."""
         b = self.building
-        xs, ys, fs = _node_point(start, "start")
-        xg, yg, fg = _node_point(goal, "goal")
-        fs, fg = b.floor(fs).id, b.floor(fg).id
+        xs, ys, fs = a
+        xg, yg, fg = z
         rs, rg = self.router(fs), self.router(fg)
-        ps, pg = rs.snap((xs, ys), "start"), rg.snap((xg, yg), "goal")
+        ps, pg = rs.snap((xs, ys), name_a), rg.snap((xg, yg), name_z)
         sf = " step-free" if self.step_free else ""
         if fs != fg:
-            for f, other in ((fg, fs), (fs, fg)):
+            for f, other, name in ((fg, fs, name_z), (fs, fg, name_a)):
                 if not any(self._usable(c) for c in b.connectors_on(f)):
+                    who = f" ({name} is on it)" if name.startswith("via") else ""
                     raise ArgumentError(
                         f"floor {f!r} has no{sf} connector to any other floor, so it is unreachable "
-                        f"from floor {other!r}; add{sf} stairs, an elevator or a ramp serving {f!r} to the building file"
-                        + ("" if not self.step_free else ", or route without step_free"))
-        d_s = _full_search(rs, ps)
-        d_g = _full_search(rg, pg)
+                        f"from floor {other!r}{who}; add{sf} stairs, an elevator or a ramp serving "
+                        f"{f!r} to the building file"
+                        + ("" if not self.step_free else ", or route without step_free")
+                        + (f", or move {name} to a floor with a{sf} connector" if who else ""))
+        return dict(a=a, z=z, names=(name_a, name_z), fs=fs, fg=fg, ps=ps, pg=pg,
+                    d_s=_full_search(rs, ps), d_g=_full_search(rg, pg))
+
+    def _path(self, prep):
+        """Nodes ("S", (connector, floor) ..., "G") of the cheapest route of a prepared query."""
+        fs, fg, ps, pg, d_s, d_g = (prep[k] for k in ("fs", "fg", "ps", "pg", "d_s", "d_g"))
         # Dijkstra over S, G and (connector, floor) nodes
         best = {"S": 0.0}
         prev = {}
@@ -1234,16 +1437,21 @@ class BuildingRouter:
                     heapq.heappush(heap, (nd, count, v))
                     count += 1
         if "G" not in done:
+            (xs, ys, _), (xg, yg, _) = prep["a"], prep["z"]
+            name_a, name_z = prep["names"]
+            the = {"start": "the start", "goal": "the goal"}
+            sf = " step-free" if self.step_free else ""
             where = "on the same floor" if fs == fg else f"from floor {fs!r} to floor {fg!r}"
             raise ArgumentError(
-                f"no{sf} route from start ({xs:.10g}, {ys:.10g}) to goal ({xg:.10g}, {yg:.10g}) {where}: "
-                "the walkable space the goal is in is not reached from the start's through any"
-                f"{sf} connector; check the plans for closed doors and the connectors' floors")
+                f"no{sf} route from {name_a} ({xs:.10g}, {ys:.10g}) to {name_z} ({xg:.10g}, {yg:.10g}) "
+                f"{where}: the walkable space {the.get(name_z, name_z)} is in is not reached from "
+                f"{the.get(name_a, name_a)}'s through any{sf} connector; check the plans for closed "
+                "doors and the connectors' floors")
         path = ["G"]
         while path[-1] != "S":
             path.append(prev[path[-1]])
         path.reverse()
-        return self._assemble(path, (xs, ys, fs), (xg, yg, fg))
+        return path
 
     def _edges(self, u, fs, fg, ps, pg, d_s, d_g):
         b = self.building
@@ -1275,30 +1483,36 @@ class BuildingRouter:
             if math.isfinite(w):
                 yield "G", w
 
-    def _assemble(self, path, start, goal):
+    def _stops(self, path, a, z, tag_a=0, tag_z=0):
+        """(floor, (x, y), connector or "", waypoint number or 0) for every node of ``path``."""
         b = self.building
-        # points: (floor, xy, connector-or-"") for S, each node, G
         stops = []
         for node in path:
             if node == "S":
-                stops.append((start[2], start[:2], ""))
+                stops.append((a[2], a[:2], "", tag_a))
             elif node == "G":
-                stops.append((goal[2], goal[:2], ""))
+                stops.append((z[2], z[:2], "", tag_z))
             else:
                 c, f = node
-                stops.append((f, b.access_xy(c, f), c))
+                stops.append((f, b.access_xy(c, f), c, 0))
+        return stops
+
+    def _assemble(self, stops, start, goal, via=()):
+        b = self.building
         legs, transfers = [], []
-        i = 0
-        leg_start = stops[0]
-        while i < len(stops) - 1:
-            cur, nxt = stops[i], stops[i + 1]
+        seg = [stops[0]]
+        for cur, nxt in zip(stops[:-1], stops[1:]):
             if cur[0] != nxt[0]:  # a floor change on connector cur[2] == nxt[2]
-                legs.append(self._leg(leg_start, cur))
+                legs.append(self._leg(seg))
                 metres, cost = self.transfer_cost(cur[2], cur[0], nxt[0])
                 transfers.append(Transfer(cur[2], b.connector(cur[2]).kind, cur[0], nxt[0], metres, cost))
-                leg_start = nxt
-            i += 1
-        legs.append(self._leg(leg_start, stops[-1]))
+                seg = [nxt]
+            else:
+                seg.append(nxt)
+        legs.append(self._leg(seg))
+        return self._route_from(legs, transfers, start, goal, via)
+
+    def _route_from(self, legs, transfers, start, goal, via=()):
         length = float(sum(lg.length for lg in legs))
         walk = float(sum(lg.cost for lg in legs))
         conn = float(sum(t.cost for t in transfers))
@@ -1306,17 +1520,21 @@ class BuildingRouter:
                              connector_cost=conn, cost=walk + conn, weighting=self.weighting,
                              step_free=self.step_free, prefer_elevators=self.prefer_elevators,
                              start=start, goal=goal, instructions=tuple(self._instructions(legs, transfers)),
-                             router=self)
+                             router=self, via=tuple(via))
 
-    def _leg(self, a, z):
+    def _leg(self, seg):
+        """The leg through the stops ``seg`` on one floor (its waypoints in between are visited)."""
+        a, z = seg[0], seg[-1]
+        mids = [s for s in seg[1:-1] if s[3]]
         floor = a[0]
         r = self.router(floor)
-        pa, pz = r.snap(a[1], "leg start"), r.snap(z[1], "leg end")
-        if pa == pz:
-            xy = pixel_to_map(r.transform, np.array([pa], float) + 0.5)[0]
-            return Leg(floor, LineString([xy, xy]), 0.0, 0.0, a[2], z[2], None)
-        route = r.route(a[1], z[1])
-        return Leg(floor, route.geometry, route.length, route.cost, a[2], z[2], route)
+        snapped = {r.snap(s[1], "leg point") for s in [a, *mids, z]}
+        tags = tuple(s[3] for s in mids)
+        if len(snapped) == 1:
+            xy = pixel_to_map(r.transform, np.array([snapped.pop()], float) + 0.5)[0]
+            return Leg(floor, LineString([xy, xy]), 0.0, 0.0, a[2], z[2], None, tags)
+        route = r.route(a[1], z[1], via=[s[1] for s in mids])
+        return Leg(floor, route.geometry, route.length, route.cost, a[2], z[2], route, tags)
 
     def _instructions(self, legs, transfers):
         b = self.building
@@ -1325,7 +1543,9 @@ class BuildingRouter:
             target = "the goal" if i == len(legs) - 1 else \
                 f"the {b.connector(transfers[i].connector).kind} {transfers[i].connector}"
             unit = "m" if b.floor(leg.floor).plan.metres_per_pixel else "map units"
-            out.append(f"on floor {leg.floor}, walk {leg.length:.1f} {unit} to {target}")
+            via = "" if not leg.waypoints else \
+                f" via waypoint{'s' * (len(leg.waypoints) > 1)} {', '.join(map(str, leg.waypoints))}"
+            out.append(f"on floor {leg.floor}, walk {leg.length:.1f} {unit}{via} to {target}")
             if i < len(transfers):
                 t = transfers[i]
                 fa, fb = b.floor(t.from_floor), b.floor(t.to_floor)
@@ -1336,8 +1556,8 @@ class BuildingRouter:
         return out
 
 
-def building_route(building, start, goal, **options):
-    """One route through a building: ``BuildingRouter(building, **options).route(start, goal)``.
+def building_route(building, start, goal, *, via=(), **options):
+    """One route through a building: ``BuildingRouter(building, **options).route(start, goal, via=via)``.
 
     Examples
     --------
@@ -1353,7 +1573,7 @@ def building_route(building, start, goal, **options):
     >>> r.instructions[1]
     'take the stairs S1 up to level 1 (floor F1)'
     """
-    return BuildingRouter(building, **options).route(start, goal)
+    return BuildingRouter(building, **options).route(start, goal, via=via)
 
 
 def route_legs_layer(broute, building):
@@ -1495,9 +1715,15 @@ def building_hotspots(brooms, events=None, *, field=None, floor_field="floor", v
             raise ArgumentError(f"events name floors that are not in the building: {', '.join(bad)} "
                                 f"(floors: {', '.join(floors)})")
         ev = events.copy()
+        if events.crs is not None and rooms.crs is not None and not events.crs == rooms.crs:
+            try:  # the floors are shifted apart in the rooms' map units
+                ev = ev.to_crs(rooms.crs)
+            except Exception as exc:
+                raise ArgumentError(f"the events are in {events.crs.name} and cannot be reprojected "
+                                    f"to the floors' CRS ({rooms.crs.name}): {exc}") from None
         dxs = fl.map(offset).to_numpy()
         ev["geometry"] = [None if g is None else affinity.translate(g, dx, 0.0)
-                          for g, dx in zip(events.geometry, dxs)]
+                          for g, dx in zip(ev.geometry, dxs)]
         ev = ev.set_geometry("geometry")
     result = stats.hotspots(shifted, ev, field=field, weights=weights, adjacency=adj, **options)
     layer = result.layer.copy()

@@ -12,7 +12,11 @@ external files: the figures are PNGs embedded as ``data:`` URIs) with
 * with a grid comparison, the grid Gi* map beside the room map.
 
 :func:`write_report` writes it; :func:`save_maps` exports the maps as PNG or
-PDF for slides.  Figures are drawn with matplotlib's object API (no
+PDF for slides.  For a building (:func:`indoortopo.building.building_hotspots`),
+:func:`render_building_report` / :func:`write_building_report` make one page
+with a section per floor (its Gi* map, counts and hot and cold rooms) and a
+building-wide section (totals per floor, Moran's I over the whole building,
+the weights and how many neighbour pairs are vertical).  Figures are drawn with matplotlib's object API (no
 ``pyplot``, so no global backend is touched, e.g. inside QGIS).
 """
 
@@ -32,12 +36,13 @@ from matplotlib.patches import Patch, PathPatch
 from matplotlib.path import Path as MplPath
 
 from . import __version__
-from .io import atomic_output, check_output_path
+from .io import atomic_output, check_output_path, write_text
 from .errors import ArgumentError, OutputPathError
 
 __all__ = ["GI_COLOURS", "LISA_COLOURS", "gi_map_figure", "lisa_map_figure",
            "moran_scatter_figure", "maps_figure", "render_report", "write_report", "save_maps",
-           "check_report_path", "check_maps_path"]
+           "check_report_path", "check_maps_path", "render_building_report",
+           "write_building_report", "neighbour_pairs", "FLOOR_TABLE_COLUMNS"]
 
 #: Gi_Bin -> (colour, legend label), the usual red/blue diverging scheme.
 GI_COLOURS = {
@@ -108,30 +113,36 @@ def _frame(ax, layer, title):
     ax.set_yticks([])
 
 
-def _label_rooms(ax, layer, mask):
-    for geom, rid in zip(layer.geometry[mask], layer["room_id"][mask]):
+def _label_rooms(ax, layer, mask, field="room_id"):
+    for geom, rid in zip(layer.geometry[mask], layer[field][mask]):
         p = geom.representative_point()
         ax.annotate(str(rid), (p.x, p.y), ha="center", va="center", fontsize=7, weight="bold")
 
 
-def _legend(ax, entries, present, *, doors=False):
+def _legend(ax, entries, present, *, doors=False, extra=()):
     handles = [Patch(facecolor=c, edgecolor="#555555", label=lab)
                for key, (c, lab) in entries.items() if key in present]
     if doors:
         handles.append(Line2D([], [], color="#111111", lw=1.6, label="Door"))
+    handles.extend(extra)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
               frameon=False)
 
 
 def _draw_gi(ax, result):
-    lay = result.layer
+    _draw_gi_rooms(ax, result.layer, result.doors,
+                   "Gi* hot and cold spots (rooms, door weights)"
+                   if result.parameters.get("weights") == "doors" else "Gi* hot and cold spots (rooms)")
+
+
+def _draw_gi_rooms(ax, lay, doors, title, *, label="room_id", extra=()):
+    # rooms of ``lay`` coloured by gi_bin; the 95 %+ rooms labelled with ``label``
     bins = lay["gi_bin"].to_numpy()
     _draw_polygons(ax, lay.geometry, [GI_COLOURS[int(b)][0] for b in bins])
-    has_doors = _draw_doors(ax, result.doors)
-    _label_rooms(ax, lay, np.abs(bins) >= 2)
-    _frame(ax, lay, "Gi* hot and cold spots (rooms, door weights)"
-           if result.parameters.get("weights") == "doors" else "Gi* hot and cold spots (rooms)")
-    _legend(ax, GI_COLOURS, set(range(-3, 4)), doors=has_doors)
+    has_doors = _draw_doors(ax, doors)
+    _label_rooms(ax, lay, np.abs(bins) >= 2, field=label)
+    _frame(ax, lay, title)
+    _legend(ax, GI_COLOURS, set(range(-3, 4)), doors=has_doors, extra=extra)
 
 
 def _draw_lisa(ax, result):
@@ -306,9 +317,7 @@ def render_report(result, *, title=None):
     hot, cold = gi.hot(), gi.cold()
     counts = lisa.counts()
     when = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
-    parts = [f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-             f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{_e(title)}</h1>",
+    parts = [_head(title),
              f'<p class="sub">{_e(result.values.n)} rooms &middot; values: {_e(result.values.label)}'
              f" &middot; made {when} with indoortopo {_e(__version__)}</p>"]
     fdr = " after False Discovery Rate correction" if gi.fdr else ""
@@ -358,15 +367,38 @@ def render_report(result, *, title=None):
         parts.append("<p>No room is significant.</p>")
 
     parts.append("<h2>Global statistics</h2>")
-    parts.append(_table(
-        [("Moran's I", g.moran_i, g.moran_ei, g.moran_z, g.moran_p_norm, g.moran_p_sim),
-         ("Geary's C", g.geary_c, g.geary_ec, g.geary_z, g.geary_p_norm, g.geary_p_sim)],
-        ["statistic", "value", "expected", "z", "p (normal, two-sided)", "pseudo p (permutations)"],
-        left=("statistic",)))
+    parts.append(_global_table(g))
     parts.append("<ul>" + "".join(f"<li>{_e(s)}</li>" for s in g.interpretation()) + "</ul>")
 
     parts.append("<h2>Method and parameters</h2>")
-    method = [
+    parts.append(_table(_method_rows(params), ["parameter", "value"], left=("parameter", "value")))
+    parts.append("<h2>Inputs</h2>")
+    parts.append(_inputs_table(prov))
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def _head(title):
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>\n<h1>{_e(title)}</h1>")
+
+
+def _global_table(g):
+    return _table(
+        [("Moran's I", g.moran_i, g.moran_ei, g.moran_z, g.moran_p_norm, g.moran_p_sim),
+         ("Geary's C", g.geary_c, g.geary_ec, g.geary_z, g.geary_p_norm, g.geary_p_sim)],
+        ["statistic", "value", "expected", "z", "p (normal, two-sided)", "pseudo p (permutations)"],
+        left=("statistic",))
+
+
+def _inputs_table(prov):
+    return _table([(k, ", ".join(map(str, v)) if isinstance(v, (list, tuple)) else v)
+                   for k, v in prov.items() if k != "notes"],
+                  ["input", "value"], left=("input", "value"))
+
+
+def _method_rows(params):
+    return [
         ("values", params.get("values")),
         ("weights", params.get("weights") + (f" (distance {params['distance']:g})"
                                               if params.get("distance") is not None else "")
@@ -384,13 +416,6 @@ def render_report(result, *, title=None):
         ("grid comparison cell", params.get("grid")),
         ("esda / libpysal", f"{params.get('esda')} / {params.get('libpysal')}"),
     ]
-    parts.append(_table(method, ["parameter", "value"], left=("parameter", "value")))
-    parts.append("<h2>Inputs</h2>")
-    parts.append(_table([(k, ", ".join(map(str, v)) if isinstance(v, (list, tuple)) else v)
-                         for k, v in prov.items() if k != "notes"],
-                        ["input", "value"], left=("input", "value")))
-    parts.append("</body></html>\n")
-    return "\n".join(parts)
 
 
 def check_report_path(path):
@@ -426,3 +451,363 @@ def save_maps(result, path, *, dpi=200):
     with atomic_output(p, p.suffix.lower()[1:]) as tmp:
         fig.savefig(tmp, dpi=dpi, format=p.suffix.lower()[1:])
     return p
+
+
+# ---------------------------------------------------------------- buildings
+
+#: Columns of a floor's table of hot and cold rooms in the building report (those present).
+FLOOR_TABLE_COLUMNS = ("room_key", "room_id", "value", "n_events", "gi_z", "gi_p", "gi_bin",
+                       "lisa_cl")
+
+
+def _check_building_result(result):
+    lay = getattr(result, "layer", None)
+    params = getattr(result, "parameters", None)
+    if (not hasattr(result, "global_stats") or not hasattr(result, "weights")
+            or not isinstance(params, dict) or "floors" not in params
+            or "floor" not in getattr(lay, "columns", ())):
+        raise ArgumentError(
+            "result must be the HotspotResult of indoortopo.building.building_hotspots (rooms with "
+            f"a floor column), got {type(result).__name__}"
+            + ("" if not hasattr(result, "global_stats") else
+               " of one floor; write_report makes the report of one floor"))
+
+
+def _check_brooms(brooms, floors):
+    layers = getattr(brooms, "layers", None)
+    building = getattr(brooms, "building", None)
+    if not isinstance(layers, dict) or building is None or not hasattr(brooms, "vertical"):
+        raise ArgumentError(f"brooms must be the indoortopo.building.BuildingRooms the hotspots "
+                            f"were computed on, got {type(brooms).__name__}")
+    ids = [f.id for f in building.floors]
+    if ids != list(floors):
+        raise ArgumentError(f"brooms has the floors {', '.join(ids)} but the result the floors "
+                            f"{', '.join(map(str, floors))}; pass the BuildingRooms the hotspots "
+                            "were computed on")
+
+
+def _room_keys(lay):
+    if "room_key" in lay.columns:
+        return lay["room_key"].astype(str).to_numpy()
+    own = lay["floor_room"] if "floor_room" in lay.columns else lay["room_id"]
+    return np.array([f"{f}:{r}" for f, r in zip(lay["floor"], own)], dtype=object)
+
+
+def neighbour_pairs(result):
+    """The neighbouring rooms of a building hotspot result, and which pairs are vertical.
+
+    Parameters
+    ----------
+    result : indoortopo.stats.HotspotResult
+        From :func:`indoortopo.building.building_hotspots`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per unordered pair of neighbours in ``result.weights`` (the
+        weights Gi*, LISA and Moran's I used): ``room_a`` < ``room_b``
+        (building room numbers, the layer's ``room_id``), ``room_key_a``,
+        ``room_key_b`` (``"F1:12"``), ``floor_a``, ``floor_b`` and
+        ``vertical`` (the rooms are on different floors: a stairs, elevator or
+        ramp joins them).
+
+    Raises
+    ------
+    ArgumentError
+        ``result`` is not from :func:`~indoortopo.building.building_hotspots`.
+    """
+    import pandas as pd
+
+    _check_building_result(result)
+    lay = result.layer
+    floor_of = dict(zip(lay["room_id"].tolist(), lay["floor"].astype(str).tolist()))
+    key_of = dict(zip(lay["room_id"].tolist(), _room_keys(lay).tolist()))
+    pairs = sorted({(min(i, j), max(i, j)) for i, nbrs in result.weights.neighbors.items()
+                    for j in nbrs if i != j})
+    a = [p[0] for p in pairs]
+    b = [p[1] for p in pairs]
+    fa, fb = [floor_of[i] for i in a], [floor_of[j] for j in b]
+    return pd.DataFrame({
+        "room_a": np.array(a, dtype=np.int64), "room_b": np.array(b, dtype=np.int64),
+        "room_key_a": [key_of[i] for i in a], "room_key_b": [key_of[j] for j in b],
+        "floor_a": fa, "floor_b": fb,
+        "vertical": np.array([x != y for x, y in zip(fa, fb)], dtype=bool)})
+
+
+def _on_floor(layer, floor):
+    if layer is None or not len(layer) or "floor" not in layer.columns:
+        return None
+    return layer[layer["floor"].astype(str) == str(floor)]
+
+
+def _floor_figure(result, floor, brooms):
+    lay = result.layer[result.layer["floor"].astype(str) == str(floor)]
+    doors = conns = None
+    if brooms is not None:
+        doors = _on_floor(brooms.layers.get("doors"), floor)
+        conns = _on_floor(brooms.layers.get("connectors"), floor)
+    fig = _figure(8.5, 5.5)
+    ax = fig.add_subplot(1, 1, 1)
+    extra = []
+    if conns is not None and len(conns):
+        pts = [g.representative_point() for g in conns.geometry]
+        ax.scatter([p.x for p in pts], [p.y for p in pts], marker="^", s=45, c="#111111",
+                   zorder=3)
+        for p, cid in zip(pts, conns["connector"]):
+            ax.annotate(str(cid), (p.x, p.y), xytext=(4, 4), textcoords="offset points",
+                        fontsize=7, zorder=4)
+        extra.append(Line2D([], [], marker="^", color="#111111", lw=0, markersize=7,
+                            label="Connector (stairs, elevator, ramp)"))
+    weights = result.parameters.get("weights")
+    what = ("door and connector weights" if weights == "doors" and result.parameters.get("vertical")
+            else f"{weights} weights")
+    _draw_gi_rooms(ax, lay, doors, f"Floor {floor}: Gi* hot and cold spots ({what})",
+                   label="floor_room" if "floor_room" in lay.columns else "room_id", extra=extra)
+    fig.tight_layout()
+    return fig
+
+
+def _floor_heading(lay, floor):
+    bits = []
+    if len(lay) and "level" in lay.columns:
+        bits.append(f"level {int(lay['level'].iloc[0])}")
+    if len(lay) and "elevation" in lay.columns:
+        bits.append(f"elevation {float(lay['elevation'].iloc[0]):g} m")
+    return f"Floor {floor}" + (f" ({', '.join(bits)})" if bits else "")
+
+
+def render_building_report(result, *, brooms=None, title=None):
+    """The building hotspot report as one self-contained HTML string.
+
+    A building-wide section (``<section class="building">``: totals per
+    floor, Moran's I and Geary's C over the whole building with the Moran
+    scatter plot, the weights used and how many neighbour pairs are
+    vertical), one section per floor (``<section class="floor"
+    data-floor="F1">``: the map of the floor's rooms coloured by Gi_Bin with
+    the doors and connectors, the counts, the table of its hot and cold
+    rooms), then the method and the inputs.  Figures are embedded PNGs; the
+    page has no scripts and loads nothing.
+
+    Parameters
+    ----------
+    result : indoortopo.stats.HotspotResult
+        From :func:`indoortopo.building.building_hotspots`.
+    brooms : indoortopo.building.BuildingRooms, optional
+        The rooms the hotspots were computed on: the maps then show the
+        doors and the connectors, and the vertical pairs name their
+        connector.
+    title : str, optional
+        Page title (default: "Indoor hotspot report: <building name>").
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ArgumentError
+        ``result`` is not from :func:`~indoortopo.building.building_hotspots`,
+        or ``brooms`` has other floors.
+
+    Notes
+    -----
+    A floor's hot and cold rooms are those with ``|gi_bin| >= 2`` (95 %
+    confidence or more), as counted by
+    :func:`indoortopo.building.floor_summary`.  Room keys (``"F1:12"``) are
+    the floor id and the room's id on its floor (the number on the map);
+    ``room_id`` is the room's building-wide number.
+    """
+    from .building import floor_summary
+
+    _check_building_result(result)
+    params, prov, g, gi, lisa = (result.parameters, result.provenance, result.global_stats,
+                                 result.gi, result.lisa)
+    floors = [str(f) for f in params["floors"]]
+    if brooms is not None:
+        _check_brooms(brooms, floors)
+    name = getattr(getattr(brooms, "building", None), "name", None)
+    title = title or (f"Indoor hotspot report: {name}" if name else "Indoor hotspot report: building")
+    lay = result.layer
+    keys = _room_keys(lay)
+    key_of = dict(zip(lay["room_id"].tolist(), keys.tolist()))
+    pairs = neighbour_pairs(result)
+    n_pairs, n_vert = int(len(pairs)), int(pairs["vertical"].sum())
+    totals = floor_summary(result).set_index("floor")
+    has_events = "n_events" in lay.columns
+    on = {f: lay[lay["floor"].astype(str) == f] for f in floors}
+    when = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
+    fdr = " after False Discovery Rate correction" if gi.fdr else ""
+    vertical_on = bool(params.get("vertical")) and params.get("weights") == "doors"
+
+    parts = [_head(title),
+             f'<p class="sub">{len(lay)} rooms on {len(floors)} floor(s) &middot; values: '
+             f"{_e(result.values.label)} &middot; made {when} with indoortopo {_e(__version__)}</p>"]
+    hot_keys = [key_of[i] for i in gi.hot()]
+    cold_keys = [key_of[i] for i in gi.cold()]
+    summary = [f"<b>{len(hot_keys)}</b> room(s) are hot spots with 95 % confidence or more{fdr}"
+               + (f" ({_e(', '.join(hot_keys))})" if hot_keys else ""),
+               f"<b>{len(cold_keys)}</b> room(s) are cold spots"
+               + (f" ({_e(', '.join(cold_keys))})" if cold_keys else "")]
+    if vertical_on:
+        summary.append(f"<b>{n_vert}</b> of the {n_pairs} neighbour pairs are vertical (rooms "
+                       "joined by stairs, elevators or ramps)")
+    else:
+        summary.append(f"neighbours only on one floor ({n_pairs} pairs, {n_vert} vertical)")
+    parts.append('<div class="box"><ul>' + "".join(f"<li>{s}</li>" for s in summary)
+                 + "".join(f"<li>{_e(s)}</li>" for s in g.interpretation()) + "</ul></div>")
+    for note in prov.get("notes", []):
+        parts.append(f'<p class="note">Note: {_e(note)}</p>')
+    if prov.get("islands"):
+        isl = ", ".join(key_of.get(int(i), str(i)) for i in prov["islands"])
+        parts.append(f'<p class="note">Note: room(s) {_e(isl)} have no neighbour (islands); they '
+                     "are left out of the statistics.</p>")
+    parts.append("<p>Contents: " + " &middot; ".join(
+        ['<a href="#building">Whole building</a>']
+        + [f'<a href="#floor-{i + 1}">Floor {_e(f)}</a>' for i, f in enumerate(floors)]
+        + ['<a href="#method">Method and parameters</a>']) + "</p>")
+
+    # ---- the whole building
+    parts.append('<section class="building" id="building">\n<h2>Whole building</h2>')
+    parts.append("<h3>Totals per floor</h3>")
+    header = ["floor", "level", "rooms"] + (["events"] if has_events else []) + [
+        "hot spots", "cold spots", "mean value"]
+    rows = []
+    for f in floors + ["building"]:
+        sub = lay if f == "building" else on[f]
+        t = totals.loc[f] if f in totals.index else None
+        level = int(sub["level"].iloc[0]) if f != "building" and len(sub) and "level" in sub else None
+        row = [f, level, int(t["rooms"]) if t is not None else 0]
+        if has_events:
+            row.append(int(sub["n_events"].sum()))
+        row += [int(t["hot"]) if t is not None else 0, int(t["cold"]) if t is not None else 0,
+                float(t["mean_value"]) if t is not None else None]
+        rows.append(row)
+    parts.append(_table(rows, header, left=("floor",)))
+    parts.append("<p>Hot and cold spots: rooms with Gi_Bin &ge; 2 or &le; -2 (95 % confidence or "
+                 "more). Events: the events counted in the floor's rooms.</p>")
+
+    parts.append("<h3>Global autocorrelation over the whole building</h3>")
+    parts.append(f"<p>Moran's I and Geary's C over all {g.n} rooms of all floors together, with "
+                 "the weights below" + (": rooms joined by a connector count as neighbours like "
+                                        "rooms joined by a door" if vertical_on else "") + ".</p>")
+    parts.append(_global_table(g))
+    parts.append("<ul>" + "".join(f"<li>{_e(s)}</li>" for s in g.interpretation()) + "</ul>")
+    parts.append(_img(moran_scatter_figure(result), "Moran scatter plot of the whole building"))
+    counts = lisa.counts()
+    parts.append(f"<p>LISA over the building: {counts['HH']} High-High, {counts['LL']} Low-Low, "
+                 f"{counts['HL']} High-Low and {counts['LH']} Low-High room(s) at "
+                 f"{100 * (1 - lisa.alpha):.0f} %.</p>")
+
+    parts.append("<h3>Weights</h3>")
+    weights = params.get("weights")
+    if weights != "doors":
+        vtext = f"not used: {weights} weights stay on one floor"
+    elif params.get("vertical"):
+        vtext = "on: rooms joined by stairs, elevators or ramps are neighbours"
+    else:
+        vtext = "off: neighbours only through doors on one floor"
+    parts.append(_table([
+        ("weights", f"{weights} ({params.get('weights_detail')})"),
+        ("vertical adjacency", vtext),
+        ("neighbour pairs", n_pairs),
+        ("pairs on one floor", n_pairs - n_vert),
+        ("vertical pairs (between floors)", n_vert),
+        ("transform (LISA, Moran, Geary)", {"r": "row-standardised", "b": "binary"}.get(
+            params.get("transform"), params.get("transform"))),
+        ("Gi*", "binary weights with the room itself included (star)"),
+    ], ["weights", "value"], left=("weights", "value")))
+    if n_vert:
+        vert = pairs[pairs["vertical"]]
+        header = ["room_key_a", "room_key_b", "room_a", "room_b"]
+        rows = [list(r) for r in vert[header].itertuples(index=False)]
+        if brooms is not None:
+            own = dict(zip(lay["room_id"].tolist(), (lay["floor_room"] if "floor_room" in lay
+                                                     else lay["room_id"]).tolist()))
+            via = {}
+            for v in brooms.vertical:
+                for k in ((v["floor_a"], v["room_a"], v["floor_b"], v["room_b"]),
+                          (v["floor_b"], v["room_b"], v["floor_a"], v["room_a"])):
+                    via.setdefault(tuple(map(str, k)), []).append(f"{v['connector']} ({v['kind']})")
+            header = header + ["connector"]
+            for r, (a, b, fa, fb) in zip(rows, vert[["room_a", "room_b", "floor_a", "floor_b"]]
+                                         .itertuples(index=False)):
+                r.append(", ".join(via.get((fa, str(own[a]), fb, str(own[b])), [])))
+        parts.append("<p>Vertical neighbour pairs:</p>")
+        parts.append(_table(rows, header, left=("room_key_a", "room_key_b", "connector")))
+
+    parts.append("</section>")
+
+    # ---- one section per floor
+    cols = [c for c in FLOOR_TABLE_COLUMNS if c in lay.columns]
+    for i, f in enumerate(floors):
+        sub = on[f]
+        parts.append(f'<section class="floor" id="floor-{i + 1}" data-floor="{_e(f)}">\n'
+                     f"<h2>{_e(_floor_heading(sub, f))}</h2>")
+        t = totals.loc[f] if f in totals.index else None
+        head = ["rooms"] + (["events"] if has_events else []) + ["hot spots", "cold spots",
+                                                                 "mean value"]
+        row = [len(sub)] + ([int(sub["n_events"].sum())] if has_events else []) + [
+            int((sub["gi_bin"] >= 2).sum()), int((sub["gi_bin"] <= -2).sum()),
+            float(t["mean_value"]) if t is not None else None]
+        parts.append(_table([row], head))
+        if not len(sub):
+            parts.append("<p>This floor has no rooms.</p></section>")
+            continue
+        parts.append(_img(_floor_figure(result, f, brooms), f"Gi* map of floor {f}"))
+        parts.append("<p>Red rooms are hot spots, blue rooms cold spots, judged with their "
+                     "neighbours" + (" on this floor and, through the connectors, on the other "
+                                     "floors" if vertical_on else "")
+                     + "; the shade is the confidence (99, 95, 90 %). Labelled rooms (their id on "
+                     "the floor) are significant at 95 % or more.</p>")
+        parts.append(f"<h3>Hot and cold rooms on floor {_e(f)}</h3>")
+        sig = sub.loc[sub["gi_bin"].abs() >= 2, cols].sort_values("gi_z", ascending=False)
+        if len(sig):
+            parts.append(_table(sig.itertuples(index=False), cols, left=("room_key", "lisa_cl")))
+        else:
+            parts.append("<p>No room on this floor is a hot or cold spot with 95 % confidence.</p>")
+        parts.append("</section>")
+
+    parts.append('<h2 id="method">Method and parameters</h2>')
+    parts.append(_table(_method_rows(params) + [("floors", ", ".join(floors))],
+                        ["parameter", "value"], left=("parameter", "value")))
+    parts.append("<h2>Inputs</h2>")
+    parts.append(_inputs_table({k: v for k, v in prov.items() if k != "islands"}))
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def write_building_report(result, path, *, brooms=None, title=None):
+    """Write :func:`render_building_report` to ``path`` (``.html``) atomically.
+
+    Parameters
+    ----------
+    result : indoortopo.stats.HotspotResult
+        From :func:`indoortopo.building.building_hotspots`.
+    path : str or os.PathLike
+        ``.html`` or ``.htm`` file in an existing, writable folder.
+    brooms : indoortopo.building.BuildingRooms, optional
+        The rooms the hotspots were computed on (doors and connectors on
+        the maps, connector names of the vertical pairs).
+    title : str, optional
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    OutputPathError
+        Bad path (checked before the report is made); nothing is written.
+    ArgumentError
+        As for :func:`render_building_report`.
+
+    Examples
+    --------
+    >>> from indoortopo.building import building_hotspots, building_rooms  # doctest: +SKIP
+    >>> brooms = building_rooms(building)  # doctest: +SKIP
+    >>> hs = building_hotspots(brooms, events, permutations=999)  # doctest: +SKIP
+    >>> write_building_report(hs, "building_hot.html", brooms=brooms)  # doctest: +SKIP
+    """
+    p = check_report_path(path)
+    text = render_building_report(result, brooms=brooms, title=title)
+    return write_text(p, text, kind="html")

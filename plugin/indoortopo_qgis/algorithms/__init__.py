@@ -2,7 +2,7 @@
 
 from .alternatives import AlternativesAlgorithm
 from .autocorrelation import AutocorrelationAlgorithm
-from .building import BuildingRoomsAlgorithm, BuildingRouteAlgorithm
+from .building import BuildingHotspotsAlgorithm, BuildingRoomsAlgorithm, BuildingRouteAlgorithm
 from .components import ComponentsAlgorithm
 from .evaluate import EvaluateAlgorithm
 from .guidance import GuidanceAlgorithm
@@ -14,9 +14,10 @@ from .tree import TreeAlgorithm
 __all__ = ["ALGORITHMS", "RoomsAlgorithm", "PyramidAlgorithm", "ComponentsAlgorithm",
            "TreeAlgorithm", "EvaluateAlgorithm", "HotspotsAlgorithm", "AutocorrelationAlgorithm",
            "GuidanceAlgorithm", "BuildingRoomsAlgorithm", "BuildingRouteAlgorithm",
-           "AlternativesAlgorithm"]
+           "AlternativesAlgorithm", "BuildingHotspotsAlgorithm"]
 
 #: Algorithm classes the provider registers, in toolbox order.
 ALGORITHMS = (RoomsAlgorithm, TreeAlgorithm, PyramidAlgorithm, ComponentsAlgorithm,
               EvaluateAlgorithm, HotspotsAlgorithm, AutocorrelationAlgorithm, GuidanceAlgorithm,
-              BuildingRoomsAlgorithm, BuildingRouteAlgorithm, AlternativesAlgorithm)
+              BuildingRoomsAlgorithm, BuildingRouteAlgorithm, BuildingHotspotsAlgorithm,
+              AlternativesAlgorithm)

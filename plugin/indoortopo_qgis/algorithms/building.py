@@ -1,4 +1,4 @@
-"""Multi-floor buildings: *Building rooms* and *Building route*.
+"""Multi-floor buildings: *Building rooms*, *Building route* and *Building hotspots*.
 
 The building comes either from a building file (YAML/JSON, as for
 ``indoortopo building``) or from floor raster layers (in level order) plus a
@@ -6,6 +6,7 @@ connector layer (points or polygons with id, kind, floors, ...).
 """
 
 import os
+import warnings
 
 from qgis.core import (
     QgsProcessing,
@@ -16,7 +17,9 @@ from qgis.core import (
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterField,
     QgsProcessingParameterFile,
+    QgsProcessingParameterFileDestination,
     QgsProcessingParameterMultipleLayers,
     QgsProcessingParameterNumber,
     QgsProcessingParameterPoint,
@@ -27,7 +30,8 @@ from qgis.core import (
 from .. import deps
 from .base import IndoorTopoBase
 
-__all__ = ["BuildingAlgorithm", "BuildingRoomsAlgorithm", "BuildingRouteAlgorithm"]
+__all__ = ["BuildingAlgorithm", "BuildingRoomsAlgorithm", "BuildingRouteAlgorithm",
+           "BuildingHotspotsAlgorithm"]
 
 _INPUT_HELP = (
     "<p><b>Building file</b>: a YAML or JSON building file (floors with id, level, elevation, "
@@ -295,4 +299,206 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         outputs[self.INSTRUCTIONS] = "\n".join(route.instructions)
         for line in route.instructions:
             feedback.pushInfo(line)
+        return outputs
+
+
+class BuildingHotspotsAlgorithm(BuildingAlgorithm):
+    METHOD = "METHOD"
+    EVENTS = "EVENTS"
+    FLOOR_FIELD = "FLOOR_FIELD"
+    EVENT_WEIGHT = "EVENT_WEIGHT"
+    FIELD = "FIELD"
+    VERTICAL = "VERTICAL"
+    WEIGHTS = "WEIGHTS"
+    DISTANCE = "DISTANCE"
+    K = "K"
+    PERMUTATIONS = "PERMUTATIONS"
+    SEED = "SEED"
+    OUTPUT = "OUTPUT"
+    REPORT = "REPORT"
+    VERTICAL_PAIRS = "VERTICAL_PAIRS"
+    HOT = "HOT_SPOTS"
+    COLD = "COLD_SPOTS"
+    METHODS = ("merge", "paper")
+    WEIGHT_METHODS = ("doors", "walls", "knn")
+
+    NAME = "building_hotspots"
+    DISPLAY_NAME = "Building hotspots"
+    HELP = (
+        "<p>Room hot spots over all floors of a building: the rooms of every floor, then "
+        "Getis-Ord Gi*, Local Moran's I (LISA) and Moran's I / Geary's C over the whole "
+        "building. With <i>Vertical adjacency</i> (default), rooms joined by stairs, elevators "
+        "or ramps are neighbours too, like rooms joined by a door; without it, neighbours are "
+        "only on one floor.</p>"
+        "<p><b>Values</b>: either <i>Events</i>, a point layer (any CRS, transformed to the "
+        "floors' CRS) with a <i>Floor field</i> holding each event's floor id (default field "
+        "<code>floor</code>), counted per room of that floor (each with <i>Event weight "
+        "field</i> if set); or <i>Room field</i>, a numeric field of the rooms (area, perimeter, "
+        "max_height, kernel_lvl, door_count). <b>Weights</b>: doors (and connectors), walls "
+        "(rooms at most <i>Distance</i> apart) or knn (<i>K</i> nearest rooms); walls and knn "
+        "stay on one floor. p-values come from <i>Permutations</i> with <i>Seed</i>.</p>"
+        "<p><b>Output</b>: the rooms of all floors with floor, level, room_key (\"F1:12\"), "
+        "floor_room (id on the floor), room_id (building number), value, n_events, gi_z, gi_p, "
+        "<b>gi_bin</b> (-3..+3, styled blue to red), lisa_cl ... <b>Report</b>: an HTML page "
+        "with a section per floor (Gi* map, counts, hot and cold rooms) and one for the whole "
+        "building (totals per floor, Moran's I, the weights and how many neighbour pairs are "
+        "vertical).</p>"
+    )
+
+    def initOutputs(self):  # noqa: N802
+        from .hotspots import GLOBAL_OUTPUTS
+
+        self.addParameter(QgsProcessingParameterEnum(
+            self.METHOD, "Room method", options=["Merge (default)", "Paper (one room per kernel)"],
+            defaultValue=0))
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.EVENTS, "Events (points, any CRS) to count per room",
+            [QgsProcessing.TypeVectorPoint], optional=True))
+        self.addParameter(QgsProcessingParameterField(
+            self.FLOOR_FIELD, "Floor field of the events (floor id of each event)", "floor",
+            self.EVENTS, QgsProcessingParameterField.Any, optional=True))
+        self.addParameter(QgsProcessingParameterField(
+            self.EVENT_WEIGHT, "Event weight field (each event counts with this value)", None,
+            self.EVENTS, QgsProcessingParameterField.Numeric, optional=True))
+        self.addParameter(QgsProcessingParameterString(
+            self.FIELD, "Room field to analyse instead of events (e.g. area)", optional=True))
+        self.addParameter(QgsProcessingParameterBoolean(
+            self.VERTICAL, "Vertical adjacency (rooms joined by a connector are neighbours)", True))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.WEIGHTS, "Weights (neighbouring rooms)", options=[
+                "doors: rooms joined through a door (and by a connector)",
+                "walls: rooms at most Distance apart (one floor)",
+                "knn: the K nearest rooms (one floor)"], defaultValue=0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.DISTANCE, "Distance for walls weights (map units)",
+            QgsProcessingParameterNumber.Double, 0.5, minValue=0.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.K, "K for knn weights", QgsProcessingParameterNumber.Integer, 4, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.PERMUTATIONS, "Permutations", QgsProcessingParameterNumber.Integer, 999,
+            minValue=1, maxValue=99999))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.SEED, "Random seed", QgsProcessingParameterNumber.Integer, 0, minValue=0))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT, "Building room hotspots", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFileDestination(
+            self.REPORT, "HTML report", "HTML files (*.html *.htm)", optional=True,
+            createByDefault=True))
+        for name, _, desc in GLOBAL_OUTPUTS:
+            self.addOutput(QgsProcessingOutputNumber(name, desc))
+        self.addOutput(QgsProcessingOutputNumber(self.VERTICAL_PAIRS,
+                                                 "Neighbour pairs between floors"))
+        self.addOutput(QgsProcessingOutputString(self.HOT, "Hot spot rooms (95 %+), room keys"))
+        self.addOutput(QgsProcessingOutputString(self.COLD, "Cold spot rooms (95 %+), room keys"))
+
+    def _events(self, parameters, context, feedback, crs):
+        """The events as a GeoDataFrame in ``crs``, their floor field and weight field."""
+        from .. import adapter
+
+        source = self.parameterAsSource(parameters, self.EVENTS, context)
+        if source is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, self.EVENTS))
+        if QgsWkbTypes.geometryType(source.wkbType()) != QgsWkbTypes.PointGeometry:
+            raise QgsProcessingException(
+                f"EVENTS must be a point layer, but {source.sourceName()} is not; use "
+                "'Centroids' or 'Create points layer from table' first")
+        names = [f.name() for f in source.fields()]
+        floor_field = (self.parameterAsString(parameters, self.FLOOR_FIELD, context)
+                       if self._optional(parameters, self.FLOOR_FIELD) is not None else "") or "floor"
+        weight = (self.parameterAsString(parameters, self.EVENT_WEIGHT, context)
+                  if self._optional(parameters, self.EVENT_WEIGHT) is not None else "") or None
+        for key, name in ((self.FLOOR_FIELD, floor_field), (self.EVENT_WEIGHT, weight)):
+            if name is not None and name not in names:
+                raise QgsProcessingException(
+                    f"{key}: the events layer {source.sourceName()} has no field {name!r}; its "
+                    f"fields are {', '.join(names) or 'none'}"
+                    + ("; give the field with each event's floor id" if key == self.FLOOR_FIELD
+                       else ""))
+        feedback.setProgressText("reading the events")
+        events = adapter.vector_layer_to_gdf(source, crs=crs,
+                                             transform_context=context.transformContext(),
+                                             feedback=feedback, what="EVENTS")
+        return events, floor_field, weight, source.sourceName()
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        from .hotspots import StatsAlgorithm, _stats_module
+
+        stats = _stats_module()
+        import indoortopo
+        from indoortopo import report
+        from indoortopo.building import building_hotspots, building_rooms, floor_summary
+
+        from .. import adapter
+
+        feedback.pushInfo(f"indoortopo {indoortopo.__version__} from "
+                          f"{os.path.dirname(indoortopo.__file__)}")
+        report_path = self.parameterAsFileOutput(parameters, self.REPORT, context) or None
+        if report_path:
+            with adapter.toolkit_errors():
+                report.check_report_path(report_path)
+        field = (self.parameterAsString(parameters, self.FIELD, context).strip()
+                 if self._optional(parameters, self.FIELD) is not None else "") or None
+        has_events = self._optional(parameters, self.EVENTS) is not None
+        if has_events == (field is not None):
+            raise QgsProcessingException(
+                "give exactly one of EVENTS (a point layer with a floor field, counted per room) "
+                "and FIELD (a numeric field of the rooms, e.g. area)"
+                + (", not both" if has_events else ""))
+        b = self.readBuilding(parameters, context, feedback)
+        feedback.pushInfo(repr(b))
+        self.reportProblems(b, feedback)
+        crs = self.buildingCrs(b)
+        events, floor_field, weight = None, "floor", None
+        provenance = {"building": b.name}
+        if self._optional(parameters, self.BUILDING) is not None:
+            provenance["building_file"] = self.parameterAsFile(parameters, self.BUILDING, context)
+        if has_events:
+            events, floor_field, weight, name = self._events(parameters, context, feedback, crs)
+            provenance["events_layer"] = name
+        method = self.WEIGHT_METHODS[self.parameterAsEnum(parameters, self.WEIGHTS, context)]
+        spec = {"doors": "doors",
+                "walls": f"walls:{self.parameterAsDouble(parameters, self.DISTANCE, context)!r}",
+                "knn": f"knn:{self.parameterAsInt(parameters, self.K, context)}"}[method]
+        with adapter.toolkit_errors():
+            brooms = building_rooms(
+                b, method=self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)],
+                progress=adapter.progress_callback(feedback, 0.0, 50.0))
+        if feedback.isCanceled():
+            raise QgsProcessingException("Cancelled by the user")
+        with adapter.toolkit_errors(), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = building_hotspots(
+                brooms, events, field=field, floor_field=floor_field,
+                vertical=self.parameterAsBoolean(parameters, self.VERTICAL, context),
+                weights=spec, weight=weight,
+                permutations=self.parameterAsInt(parameters, self.PERMUTATIONS, context),
+                seed=self.parameterAsInt(parameters, self.SEED, context), provenance=provenance,
+                progress=adapter.progress_callback(feedback, 50.0, 85.0))
+        StatsAlgorithm.forwardWarnings(caught, feedback, stats)
+        if feedback.isCanceled():
+            raise QgsProcessingException("Cancelled by the user")
+
+        outputs = {}
+        feedback.setProgressText("writing the building room hotspots")
+        outputs[self.OUTPUT], _ = self.writeSink(
+            self.OUTPUT, result.layer, QgsWkbTypes.MultiPolygon, crs, parameters, context,
+            feedback, style="hotspots")
+        feedback.setProgress(90.0)
+        if report_path:
+            feedback.setProgressText("writing the HTML report")
+            with adapter.toolkit_errors():
+                outputs[self.REPORT] = str(report.write_building_report(result, report_path,
+                                                                        brooms=brooms))
+        outputs.update(StatsAlgorithm.globalOutputs(result.global_stats))
+        with adapter.toolkit_errors():
+            pairs = report.neighbour_pairs(result)
+        outputs[self.VERTICAL_PAIRS] = int(pairs["vertical"].sum())
+        key = dict(zip(result.layer["room_id"].tolist(), result.layer["room_key"].tolist()))
+        outputs[self.HOT] = ", ".join(key[int(i)] for i in result.gi.hot())
+        outputs[self.COLD] = ", ".join(key[int(i)] for i in result.gi.cold())
+        for line in result.summary():
+            feedback.pushInfo(line)
+        for line in floor_summary(result).to_string(index=False).splitlines():
+            feedback.pushInfo(line)
+        feedback.setProgress(100.0)
         return outputs
