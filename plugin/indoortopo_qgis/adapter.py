@@ -11,6 +11,8 @@
   (geometries through WKB, attributes, CRS as WKT; optionally reprojected
   through the context's transform context); :func:`sibling_layer` finds
   e.g. the ``adjacency`` layer in the GeoPackage of a ``rooms`` layer.
+* :func:`waypoints_from_source`: point layer -> waypoints ``[(x, y, floor id), ...]``
+  of a building route, in visiting order.
 * :func:`progress_callback`: ``QgsProcessingFeedback`` -> toolkit progress callback.
 * :func:`toolkit_errors`: toolkit exceptions -> ``QgsProcessingException``.
 
@@ -49,6 +51,7 @@ __all__ = [
     "write_graph",
     "vector_layer_to_gdf",
     "sibling_layer",
+    "waypoints_from_source",
     "progress_callback",
     "toolkit_errors",
 ]
@@ -409,6 +412,74 @@ def vector_layer_to_gdf(layer, *, crs=None, transform_context=None, feedback=Non
     wkt = _gdal_wkt(out_crs) if out_crs.isValid() else None
     frame[geom_name] = gpd.GeoSeries(geoms, index=frame.index, crs=wkt)
     return gpd.GeoDataFrame(frame, geometry=geom_name, crs=wkt)
+
+
+def _missing(v):
+    return v is None or (isinstance(v, float) and v != v) or (isinstance(v, str) and not v.strip())
+
+
+def _floor_id(v):
+    """A floor field value as a floor id: text as it is (stripped), 1.0 -> "1"."""
+    if isinstance(v, float) and v.is_integer():
+        v = int(v)
+    return str(v).strip()
+
+
+def waypoints_from_source(source, *, floor_field, order_field=None, crs=None,
+                          transform_context=None, feedback=None, what="WAYPOINTS"):
+    """A point layer as the waypoints of a building route, in visiting order.
+
+    Parameters
+    ----------
+    source : QgsVectorLayer or QgsFeatureSource
+        Points (a multipoint of one point is taken as that point), in any CRS.
+    floor_field : str
+        Field holding each waypoint's floor id (``"F1"``; a number 1 or 1.0 is
+        the id ``"1"``).
+    order_field : str, optional
+        Numeric field giving the visiting order (smallest first; ties keep
+        the feature order).  Default: the feature order.
+    crs, transform_context, feedback
+        As for :func:`vector_layer_to_gdf`: the points are transformed to
+        ``crs`` (the building's).
+    what : str
+        Name of the input in error messages.
+
+    Returns
+    -------
+    list of (float, float, str)
+        ``(x, y, floor id)`` per feature, as ``via`` of
+        :meth:`indoortopo.building.BuildingRouter.route` takes them.
+
+    Raises
+    ------
+    QgsProcessingException
+        A feature without a point, without a floor, or without an order value.
+    """
+    frame = vector_layer_to_gdf(source, crs=crs, transform_context=transform_context,
+                                feedback=feedback, what=what)
+    floors = frame[floor_field].tolist()
+    order = frame[order_field].tolist() if order_field else list(range(len(frame)))
+    keyed = []
+    for i, (shp, floor, key) in enumerate(zip(frame.geometry, floors, order)):
+        where = f"{what}: feature {i + 1} (in the layer's order)"
+        if shp is not None and shp.geom_type == "MultiPoint" and len(shp.geoms) == 1:
+            shp = shp.geoms[0]
+        if shp is None or shp.is_empty or shp.geom_type != "Point":
+            kind = "no geometry" if shp is None or shp.is_empty else f"a {shp.geom_type}"
+            raise QgsProcessingException(
+                f"{where} has {kind}; every waypoint must be one point")
+        if _missing(floor):
+            raise QgsProcessingException(
+                f"{where} has no floor in field {floor_field!r}; give every waypoint its floor id")
+        if order_field and _missing(key):
+            raise QgsProcessingException(
+                f"{where} has no value in the order field {order_field!r}; number every waypoint, "
+                "or leave the order field empty to visit them in the layer's order")
+        keyed.append(((key, i), (float(shp.x), float(shp.y), _floor_id(floor))))
+    keyed.sort(key=lambda item: item[0])
+    return [point for _, point in keyed]
+
 
 def sibling_layer(layer, name):
     """The layer ``name`` of the same GeoPackage / multi-layer file as ``layer``, or None.

@@ -253,11 +253,13 @@ def test_bad_building_files(tmp_path):
         load_building(tmp_path / "b.json")
 
 
-def test_floors_in_different_crs_cannot_be_aligned():
+def test_floor_in_another_crs_that_reprojects_off_the_first_floor_cannot_be_aligned():
+    # the same local grid read as EPSG:3857 lands about 500 km west of the EPSG:25832 floor
     free = office()
     p0 = io.floorplan_from_array(free, pixel_size=1.0, crs="EPSG:25832")
     p1 = io.floorplan_from_array(free, pixel_size=1.0, crs="EPSG:3857")
-    with pytest.raises(FloorplanError, match="EPSG:3857 .* EPSG:25832.*cannot be aligned"):
+    with pytest.raises(FloorplanError,
+                       match="EPSG:3857 .* EPSG:25832.*does not overlap floor 'A'.*cannot be aligned"):
         Building([Floor("A", 0, 0.0, p0), Floor("B", 1, 3.0, p1)])
 
 

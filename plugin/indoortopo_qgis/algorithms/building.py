@@ -28,6 +28,7 @@ from qgis.core import (
 )
 
 from .. import deps
+from .alternatives import AlternativesAlgorithm
 from .base import IndoorTopoBase
 
 __all__ = ["BuildingAlgorithm", "BuildingRoomsAlgorithm", "BuildingRouteAlgorithm",
@@ -142,6 +143,9 @@ class BuildingAlgorithm(IndoorTopoBase):
             else:
                 feedback.pushWarning(str(p))
 
+    def checkInputs(self, parameters, context):  # noqa: N802
+        """Checks of parameters that need no building, run before it is read (default: none)."""
+
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         deps.require()
         import indoortopo
@@ -150,6 +154,8 @@ class BuildingAlgorithm(IndoorTopoBase):
 
         feedback.pushInfo(f"indoortopo {indoortopo.__version__} from "
                           f"{os.path.dirname(indoortopo.__file__)}")
+        with adapter.toolkit_errors():
+            self.checkInputs(parameters, context)
         b = self.readBuilding(parameters, context, feedback)
         feedback.pushInfo(repr(b))
         self.reportProblems(b, feedback)
@@ -224,14 +230,31 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
     START_FLOOR = "START_FLOOR"
     GOAL = "GOAL"
     GOAL_FLOOR = "GOAL_FLOOR"
+    WAYPOINTS = "WAYPOINTS"
+    WAYPOINT_FLOOR_FIELD = "WAYPOINT_FLOOR_FIELD"
+    WAYPOINT_ORDER_FIELD = "WAYPOINT_ORDER_FIELD"
     WEIGHTING = "WEIGHTING"
     STEP_FREE = "STEP_FREE"
     PREFER_ELEVATORS = "PREFER_ELEVATORS"
+    ALTERNATIVES = "ALTERNATIVES"
+    METHOD = "METHOD"
+    MAX_STRETCH = "MAX_STRETCH"
+    MAX_SHARING = "MAX_SHARING"
+    MAX_COST_RATIO = "MAX_COST_RATIO"
+    MAX_INSTRUCTIONS = "MAX_INSTRUCTIONS"
     ROUTE = "ROUTE"
+    TEXT = "TEXT"
     LENGTH = "LENGTH"
     COST = "COST"
+    COUNT = "COUNT"
     INSTRUCTIONS = "INSTRUCTIONS"
+    GUIDANCE = "GUIDANCE"
     WEIGHTINGS = ("height", "plain")
+    #: METHOD enum index -> toolkit name: the single-floor methods of *Alternative routes*
+    #: (they also vary the floor legs), then "connectors" (vary only the connectors).
+    METHODS = AlternativesAlgorithm.METHODS + ("connectors",)
+    METHOD_NAMES = AlternativesAlgorithm.METHOD_NAMES + (
+        "Connectors only: other stairs, elevators or ramps, each floor leg the shortest",)
 
     NAME = "building_route"
     DISPLAY_NAME = "Building route"
@@ -240,16 +263,44 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         "floor</i> (floor ids) through the building's stairs, elevators and ramps. "
         "<i>Step-free</i> uses only step-free connectors (elevators, ramps); <i>Prefer "
         "elevators</i> adds 100 walking-equivalent metres to every stairs or ramp use.</p>"
+        "<p><b>Waypoints</b> (optional): a point layer (any CRS) visited in the order of the "
+        "numeric <i>Waypoint order field</i> (default: the feature order), each on the floor "
+        "in its <i>Waypoint floor field</i> (default <code>floor</code>). The route is the "
+        "shortest routes between consecutive points joined; its cost is their sum.</p>"
+        "<p><b>Alternative routes</b>: more than 1 gives up to that many really different "
+        "routes, cheapest first: through other connectors, or on the same connectors with a "
+        "floor leg that shares at most <i>Max sharing</i> of its length with the same leg of "
+        "a route already chosen (another corridor, found with the single-floor method "
+        "picked in <i>Alternatives method</i>, as in <i>Alternative routes</i>; <i>Connectors "
+        "only</i> varies just the connectors). <i>Max stretch</i> limits a varied leg's length / its shortest "
+        "length (0 = no limit), <i>Max cost ratio</i> drops routes dearer than that many "
+        "times the shortest. Waypoints and the guidance text need a single route "
+        "(Alternative routes = 1).</p>"
         "<p><b>Route</b>: one line per floor leg with floor, level, length, cost, from_conn / "
         "to_conn (connector at each end), via_kind, instruction (\"take the stairs S1 up to "
-        "level 1\"), total_len and total_cost.</p>"
+        "level 1\"), total_len and total_cost; with alternatives also <code>route</code> (the "
+        "rank, 1 = shortest; style or filter by it), connectors (ridden, in order), alt_leg "
+        "(the varied leg, 0 = none), cost_ratio and sharing (with the shortest). "
+        "<b>Guidance text</b> (optional): numbered turn-by-turn instructions, each floor "
+        "change a step of its own, with at most <i>Maximum instructions</i> walking steps "
+        "(floor changes come on top), as <code>indoortopo building route --text</code>.</p>"
     )
 
     def initOutputs(self):  # noqa: N802
+        number = QgsProcessingParameterNumber
         self.addParameter(QgsProcessingParameterPoint(self.START, "Start"))
         self.addParameter(QgsProcessingParameterString(self.START_FLOOR, "Start floor (id)"))
         self.addParameter(QgsProcessingParameterPoint(self.GOAL, "Goal"))
         self.addParameter(QgsProcessingParameterString(self.GOAL_FLOOR, "Goal floor (id)"))
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.WAYPOINTS, "Waypoints (points, any CRS), visited in order",
+            [QgsProcessing.TypeVectorPoint], optional=True))
+        self.addParameter(QgsProcessingParameterField(
+            self.WAYPOINT_FLOOR_FIELD, "Waypoint floor field (floor id of each waypoint)", "floor",
+            self.WAYPOINTS, QgsProcessingParameterField.Any, optional=True))
+        self.addParameter(QgsProcessingParameterField(
+            self.WAYPOINT_ORDER_FIELD, "Waypoint order field (default: feature order)", None,
+            self.WAYPOINTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterEnum(
             self.WEIGHTING, "Weighting", options=["Height: keep to the middle of rooms",
                                                    "Plain: geometrically shortest"], defaultValue=0))
@@ -257,11 +308,55 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
             self.STEP_FREE, "Step-free (no stairs)", False))
         self.addParameter(QgsProcessingParameterBoolean(
             self.PREFER_ELEVATORS, "Prefer elevators", False))
+        self.addParameter(number(
+            self.ALTERNATIVES, "Alternative routes (1 = the shortest route only)", number.Integer,
+            1, minValue=1))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.METHOD, "Alternatives method: how floor legs vary (connectors always do)",
+            options=list(self.METHOD_NAMES), defaultValue=0))
+        self.addParameter(number(self.MAX_STRETCH, "Max stretch of a varied floor leg (0 = no limit)",
+                                 number.Double, 1.25, minValue=0.0))
+        self.addParameter(number(self.MAX_SHARING, "Max sharing of a floor leg with a kept route",
+                                 number.Double, 0.8, minValue=0.0, maxValue=1.0))
+        self.addParameter(number(self.MAX_COST_RATIO,
+                                 "Max cost ratio to the shortest route (empty = no limit)",
+                                 number.Double, None, optional=True, minValue=1.0))
+        self.addParameter(number(
+            self.MAX_INSTRUCTIONS, "Maximum instructions (walking steps of the guidance text)",
+            number.Integer, 5, minValue=1))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROUTE, "Route (one line per floor leg)", QgsProcessing.TypeVectorLine))
+        self.addParameter(QgsProcessingParameterFileDestination(
+            self.TEXT, "Guidance text (turn-by-turn instructions)", "Text files (*.txt)",
+            optional=True, createByDefault=False))
         self.addOutput(QgsProcessingOutputNumber(self.LENGTH, "Route length (map units)"))
         self.addOutput(QgsProcessingOutputNumber(self.COST, "Route cost"))
+        self.addOutput(QgsProcessingOutputNumber(self.COUNT, "Routes found"))
         self.addOutput(QgsProcessingOutputString(self.INSTRUCTIONS, "Instructions"))
+        self.addOutput(QgsProcessingOutputString(self.GUIDANCE, "Guidance (numbered instructions)"))
+
+    def _alternatives(self, parameters, context):
+        return self.parameterAsInt(parameters, self.ALTERNATIVES, context)
+
+    def _text_path(self, parameters, context):
+        return (self.parameterAsFileOutput(parameters, self.TEXT, context)
+                if self._optional(parameters, self.TEXT) is not None else "") or ""
+
+    def checkInputs(self, parameters, context):  # noqa: N802
+        from indoortopo import io
+
+        k = self._alternatives(parameters, context)
+        text = self._text_path(parameters, context)
+        if k > 1:
+            for key, given in ((self.WAYPOINTS, self._optional(parameters, self.WAYPOINTS)),
+                               (self.TEXT, text)):
+                if given:
+                    raise QgsProcessingException(
+                        f"{key} cannot be combined with ALTERNATIVES > 1 (ALTERNATIVES is {k}): "
+                        f"{key} needs a single route; set ALTERNATIVES to 1, or clear {key} to get "
+                        "alternative routes")
+        if text:
+            io.check_output_path(text, "text")
 
     def _node(self, parameters, key, floor_key, context, crs):
         if self._optional(parameters, key) is None:
@@ -270,35 +365,100 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         floor = self.parameterAsString(parameters, floor_key, context)
         return (p.x(), p.y(), floor)
 
+    def _waypoints(self, parameters, context, crs):
+        """The WAYPOINTS as [(x, y, floor), ...] in the building's CRS, in visiting order."""
+        from .. import adapter
+
+        if self._optional(parameters, self.WAYPOINTS) is None:
+            return []
+        source = self.parameterAsSource(parameters, self.WAYPOINTS, context)
+        if source is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, self.WAYPOINTS))
+        if QgsWkbTypes.geometryType(source.wkbType()) != QgsWkbTypes.PointGeometry:
+            raise QgsProcessingException(
+                f"WAYPOINTS must be a point layer, but {source.sourceName()} is not")
+        names = [f.name() for f in source.fields()]
+        fields = {}
+        for key, default in ((self.WAYPOINT_FLOOR_FIELD, "floor"), (self.WAYPOINT_ORDER_FIELD, None)):
+            name = (self.parameterAsString(parameters, key, context)
+                    if self._optional(parameters, key) is not None else "") or default
+            if name is not None and name not in names:
+                raise QgsProcessingException(
+                    f"{key}: the waypoints layer {source.sourceName()} has no field {name!r}; its "
+                    f"fields are {', '.join(names) or 'none'}"
+                    + ("; give the field with each waypoint's floor id"
+                       if key == self.WAYPOINT_FLOOR_FIELD else ""))
+            fields[key] = name
+        return adapter.waypoints_from_source(
+            source, floor_field=fields[self.WAYPOINT_FLOOR_FIELD],
+            order_field=fields[self.WAYPOINT_ORDER_FIELD], crs=crs,
+            transform_context=context.transformContext(), what="WAYPOINTS")
+
     def runJob(self, building, parameters, context, progress):  # noqa: N802
-        from indoortopo.building import BuildingRouter
+        from indoortopo.building import building_alternatives, building_route
 
         crs = self.buildingCrs(building)
         start = self._node(parameters, self.START, self.START_FLOOR, context, crs)
         goal = self._node(parameters, self.GOAL, self.GOAL_FLOOR, context, crs)
-        weighting = self.WEIGHTINGS[self.parameterAsEnum(parameters, self.WEIGHTING, context)]
-        progress(0.1, "routing")
-        router = BuildingRouter(
-            building, weighting=weighting,
+        options = dict(
+            weighting=self.WEIGHTINGS[self.parameterAsEnum(parameters, self.WEIGHTING, context)],
             step_free=self.parameterAsBoolean(parameters, self.STEP_FREE, context),
             prefer_elevators=self.parameterAsBoolean(parameters, self.PREFER_ELEVATORS, context))
-        route = router.route(start, goal)
+        k = self._alternatives(parameters, context)
+        if k > 1:
+            stretch = self.parameterAsDouble(parameters, self.MAX_STRETCH, context)
+            ratio = (self.parameterAsDouble(parameters, self.MAX_COST_RATIO, context)
+                     if self._optional(parameters, self.MAX_COST_RATIO) is not None else None)
+            return building_alternatives(
+                building, start, goal, k=k,
+                method=self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)],
+                max_stretch=None if stretch == 0 else stretch,
+                max_sharing=self.parameterAsDouble(parameters, self.MAX_SHARING, context),
+                max_cost_ratio=ratio, progress=progress, **options)
+        via = self._waypoints(parameters, context, crs)
+        progress(0.1, f"routing through {len(via)} waypoint(s)" if via else "routing")
+        route = building_route(building, start, goal, via=via, **options)
         progress(1.0, f"route of {route.length:.6g} map units, cost {route.cost:.6g}")
         return route
 
-    def writeOutputs(self, building, route, parameters, context, feedback):  # noqa: N802
-        from indoortopo.building import route_legs_layer
+    def writeOutputs(self, building, result, parameters, context, feedback):  # noqa: N802
+        from indoortopo import io
+        from indoortopo.building import (BuildingAlternatives, building_alternatives_layer,
+                                         guide_building, route_legs_layer)
 
         crs = self.buildingCrs(building)
+        alts = result if isinstance(result, BuildingAlternatives) else None
+        route = alts.shortest if alts is not None else result
+        layer = (building_alternatives_layer(alts, building) if alts is not None
+                 else route_legs_layer(route, building))
         outputs = {}
-        outputs[self.ROUTE], _ = self.writeSink(self.ROUTE, route_legs_layer(route, building),
-                                                QgsWkbTypes.LineString, crs, parameters, context,
-                                                feedback)
+        feedback.setProgressText("writing the route" + ("s" if alts is not None else ""))
+        outputs[self.ROUTE], _ = self.writeSink(self.ROUTE, layer, QgsWkbTypes.LineString, crs,
+                                                parameters, context, feedback)
         outputs[self.LENGTH] = float(route.length)
         outputs[self.COST] = float(route.cost)
+        outputs[self.COUNT] = alts.count if alts is not None else 1
         outputs[self.INSTRUCTIONS] = "\n".join(route.instructions)
+        outputs[self.GUIDANCE] = ""
+        if alts is not None:
+            for a in alts.routes:
+                how = "the " + " then ".join(a.connectors) if a.connectors else "no floor change"
+                other = f", floor leg {a.leg + 1} varied" if a.leg >= 0 else ""
+                feedback.pushInfo(f"#{a.rank} via {how}{other}: {a.route.length:.6g} map units, "
+                                  f"cost {a.cost:.6g} (x{a.cost_ratio:.3f}), sharing {a.sharing:.2f}")
+            feedback.pushInfo(f"{alts.count} of {alts.k} routes ({alts.method})")
+            return outputs
         for line in route.instructions:
             feedback.pushInfo(line)
+        path = self._text_path(parameters, context)
+        if path:
+            feedback.setProgressText("writing the guidance text")
+            g = guide_building(
+                route, max_instructions=self.parameterAsInt(parameters, self.MAX_INSTRUCTIONS, context))
+            outputs[self.TEXT] = str(io.write_text(path, g.text))
+            outputs[self.GUIDANCE] = g.text
+            for line in g.text.splitlines():
+                feedback.pushInfo(line)
         return outputs
 
 
