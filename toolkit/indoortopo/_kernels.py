@@ -183,13 +183,12 @@ def _ascent(hp):
     return code, labels, flat
 
 
-def kernel_basins(hp, nthreads):
+def kernel_basins(hp):
     """Partition the free pixels into the basins of the kernels (regional maxima).
 
     Every free pixel follows its steepest ascent to exactly one kernel;
     plateaus are resolved by a breadth-first search from their exits, so a
-    flat corridor between two exits splits at its geodesic middle.  The
-    per-(basin, height) histogram is filled in the same pass.
+    flat corridor between two exits splits at its geodesic middle.
 
     Returns
     -------
@@ -197,16 +196,12 @@ def kernel_basins(hp, nthreads):
     kernel_height : (K,) int32
     kernel_size : (K,) int64, pixels of the kernel itself
     kernel_rep : (K, 2) int64, padded (row, col) of the kernel pixel nearest its centroid
-    offset : (K + 1,) int64, entry ``offset[a - 1] + v - 1`` is basin ``a`` at height ``v``
-    count, bbox, pairs : from :func:`_chains_histogram`
     """
     rows, cols = hp.shape
     code, labels, flat = _ascent(hp)
     kh, ks, kr = _label_kernels(hp, code, labels, flat)
-    offset = np.zeros(kh.shape[0] + 1, dtype=np.int64)
-    np.cumsum(kh, out=offset[1:])
-    count, bbox, pairs = _chains_histogram(code, labels, hp, offset, nthreads)
-    return labels.reshape(rows, cols), kh, ks, kr, offset, count, bbox, pairs
+    _follow_chains(code, labels, cols)
+    return labels.reshape(rows, cols), kh, ks, kr
 
 
 @_jit
@@ -294,12 +289,51 @@ def _label_kernels(hp, code, labels, flat):
     return kernel_height, kernel_size, kernel_rep
 
 
+_CHAIN = 4096  # ascent steps remembered per chain; longer chains are walked twice
+
+
+@_pjit
+def _follow_chains(code, labels, cols):
+    """Give every unlabelled free pixel the label at the end of its ascent chain.
+
+    The walk remembers the pixels it passes (up to ``_CHAIN`` of them; a
+    longer chain is walked a second time to write its label), and later
+    chains stop at the first labelled pixel.  Rows are shared out between
+    threads; two threads may walk into the same chain, but they then write
+    the same label, so the result is the same.
+    """
+    off = _offsets(cols)
+    n = labels.shape[0]
+    rows = n // cols
+    for r in nb.prange(rows):
+        stack = np.empty(_CHAIN, dtype=np.int64)
+        for i0 in range(r * cols, (r + 1) * cols):
+            if labels[i0] != 0 or code[i0] == BLOCKED:
+                continue
+            i = i0
+            m = 0
+            while labels[i] == 0:
+                if m < _CHAIN:
+                    stack[m] = i
+                m += 1
+                i = i + off[code[i]]
+            lab = labels[i]
+            if m <= _CHAIN:
+                for j in range(m):
+                    labels[stack[j]] = lab
+            else:
+                i = i0
+                while labels[i] == 0:
+                    labels[i] = lab
+                    i = i + off[code[i]]
+
+
 @_pjit
 def basin_boundaries(lp, hp, counts):
     """Adjacent pixel pairs (8-neighbourhood) of a padded label array whose labels differ.
 
     ``counts[r]`` is the number of such pairs whose first pixel is in row r
-    (from :func:`_chains_histogram`).
+    (from :func:`level_histogram`).
 
     Returns
     -------
@@ -348,45 +382,17 @@ def basin_boundaries(lp, hp, counts):
     return a, b, level, p, q
 
 
-@_jit
-def _row_pairs(lf, r, cols):
-    """Adjacent pixel pairs with different nonzero labels whose first pixel is in row r.
-
-    Forward neighbours E, SW, S, SE of a flat padded label array.
-    """
-    m = 0
-    for i in range(r * cols + 1, (r + 1) * cols - 1):
-        a = lf[i]
-        if a == 0:
-            continue
-        for j in (i + 1, i + cols - 1, i + cols, i + cols + 1):
-            b = lf[j]
-            if b != a and b != 0:
-                m += 1
-    return m
-
-
 @_pjit
-def _chains_histogram(code, labels, hp, offset, nthreads):
-    """Label every pixel with the kernel its ascent chain ends in, and histogram the basins.
+def level_histogram(lp, hp, offset, nthreads):
+    """Pixel count and bounding box per (basin, height) entry of padded arrays.
 
-    Each chain is walked twice: once to find its label, once to write it, so
-    no stack is needed and later chains stop at the first labelled pixel.
-    Rows are shared out between threads in bands; two threads may walk into
-    the same chain, but they then write the same label, so the result is the
-    same.  Once a row is labelled its pixels are counted per (basin,
-    height) entry ``offset[a - 1] + v - 1`` (count and bounding box), while
-    the row is in cache; and once the next row is labelled too, the basin
-    boundary pairs starting in it are counted (for :func:`basin_boundaries`).
-
-    Returns count (E,) and bbox (E, 4) as padded row0, col0, row1, col1
-    (inclusive; empty entries keep count 0), and pairs (rows,).
+    Entry ``offset[a - 1] + v - 1`` collects the pixels of basin ``a`` at
+    height ``v``.  Returns count (E,) and bbox (E, 4) as padded row0, col0,
+    row1, col1 (inclusive; empty entries keep count 0), and the number of
+    basin boundary pairs starting in each row (for :func:`basin_boundaries`).
+    Each thread fills its own band of rows; the bands are combined at the end.
     """
-    rows = hp.shape[0]
-    cols = hp.shape[1]
-    lf = labels
-    hf = hp.ravel()
-    off = _offsets(cols)
+    rows, cols = lp.shape
     ne = offset[-1]
     nb_ = max(1, min(nthreads, rows - 2))
     count = np.zeros((nb_, ne), dtype=np.int64)
@@ -398,26 +404,17 @@ def _chains_histogram(code, labels, hp, offset, nthreads):
     step = (rows - 2 + nb_ - 1) // nb_
     pairs = np.zeros(rows, dtype=np.int64)
     for t in nb.prange(nb_):
-        r0 = 1 + t * step
-        r1 = min(1 + (t + 1) * step, rows - 1)
-        for r in range(r0, r1):
-            for i0 in range(r * cols + 1, (r + 1) * cols - 1):
-                if lf[i0] != 0 or code[i0] == BLOCKED:
-                    continue
-                i = i0
-                while lf[i] == 0:
-                    i = i + off[code[i]]
-                lab = lf[i]
-                i = i0
-                while lf[i] == 0:
-                    lf[i] = lab
-                    i = i + off[code[i]]
+        for r in range(1 + t * step, min(1 + (t + 1) * step, rows - 1)):
+            m = 0
             for c in range(1, cols - 1):
-                i = r * cols + c
-                a = lf[i]
+                a = lp[r, c]
                 if a == 0:
                     continue
-                e = offset[a - 1] + hf[i] - 1
+                # boundary pairs with the forward neighbours E, SW, S, SE
+                for b in (lp[r, c + 1], lp[r + 1, c - 1], lp[r + 1, c], lp[r + 1, c + 1]):
+                    if b != a and b != 0:
+                        m += 1
+                e = offset[a - 1] + hp[r, c] - 1
                 # rows only grow within a band: the first pixel of an entry
                 # sets its top row, every pixel its bottom row
                 if count[t, e] == 0:
@@ -428,13 +425,7 @@ def _chains_histogram(code, labels, hp, offset, nthreads):
                     bbox[t, e, 1] = c
                 if c > bbox[t, e, 3]:
                     bbox[t, e, 3] = c
-            if r > r0:
-                pairs[r - 1] = _row_pairs(lf, r - 1, cols)
-    # the last row of each band pairs with the first row of the next band
-    for t in range(nb_):
-        r = min(1 + (t + 1) * step, rows - 1) - 1
-        if r >= 1 + t * step:
-            pairs[r] = _row_pairs(lf, r, cols)
+            pairs[r] = m
     for t in range(1, nb_):
         for e in range(ne):
             count[0, e] += count[t, e]

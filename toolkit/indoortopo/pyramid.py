@@ -52,13 +52,16 @@ class Pyramid:
     height : ndarray of int32, shape (rows, cols)
         Number of layers each pixel survives (0 on blocked pixels).
     levels : int
-        Number of non-empty layers, ``height.max()``.
+        Number of non-empty layers, ``height.max()`` (computed on first use).
     """
 
     free: np.ndarray
     height: np.ndarray
-    levels: int
     _padded: np.ndarray = field(repr=False)
+
+    @cached_property
+    def levels(self):
+        return int(self.height.max())
 
     @property
     def shape(self):
@@ -155,7 +158,7 @@ def contraction_pyramid(free):
     free = _validate.free_mask(free)
     padded = _kernels.chessboard_height(_kernels.pad(free), numba.get_num_threads())
     height = padded[1:-1, 1:-1]
-    return Pyramid(free=free, height=height, levels=int(height.max()), _padded=padded)
+    return Pyramid(free=free, height=height, _padded=padded)
 
 
 def threshold_components(height, tau):

@@ -225,7 +225,7 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
     max_height = kh[head].astype(np.int32)
     area = np.bincount(room - 1, weights=tree.basin_area, minlength=n).astype(np.int64)
     members = np.split(np.argsort(room, kind="stable"), np.cumsum(np.bincount(room)[1:])[:-1])
-    doors = _doors(tree, lut, n, _kernels.pad(pyramid.free))
+    doors = _doors(tree, lut, n, pyramid._padded)  # padded heights: nonzero where free
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method)
 
@@ -246,7 +246,10 @@ def _doors(tree, lut, n, fp):
         return Doors(room_a=z.astype(np.int32), room_b=z.astype(np.int32),
                      ends=np.empty((0, 2, 2)), center=np.empty((0, 2)), n_pixels=z,
                      clearance=z.astype(np.int32), pixels=np.empty((0, 2), np.int64), pixel_door=z)
-    order = np.lexsort((pix, key))
+    if (n + 1) ** 2 * fp.size < 2 ** 62:  # one integer sort key: much faster than lexsort
+        order = np.argsort(key * fp.size + pix)
+    else:
+        order = np.lexsort((pix, key))
     key, pix, lv = key[order], pix[order], lv[order]
     starts = np.flatnonzero(np.r_[True, (key[1:] != key[:-1]) | (pix[1:] != pix[:-1])])
     lv = np.maximum.reduceat(lv, starts)

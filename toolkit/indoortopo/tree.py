@@ -206,8 +206,11 @@ def component_tree(pyramid):
     if not isinstance(pyramid, Pyramid):
         raise TypeError(f"pyramid must be an indoortopo Pyramid, got {type(pyramid).__name__}")
     hp = pyramid._padded
-    lab, kh, _, krep, offset, hist, hbox, npairs = _kernels.kernel_basins(hp, numba.get_num_threads())
+    lab, kh, _, krep = _kernels.kernel_basins(hp)
     nk = kh.shape[0]
+    offset = np.zeros(nk + 1, dtype=np.int64)
+    np.cumsum(kh, out=offset[1:])
+    hist, hbox, npairs = _kernels.level_histogram(lab, hp, offset, numba.get_num_threads())
     a, b, lvl, p, q = _kernels.basin_boundaries(lab, hp, npairs)
     key = a.astype(np.int64) * (nk + 1) + b
     order = np.argsort(key, kind="stable")
