@@ -404,28 +404,46 @@ def level_histogram(lp, hp, offset, nthreads):
     step = (rows - 2 + nb_ - 1) // nb_
     pairs = np.zeros(rows, dtype=np.int64)
     for t in nb.prange(nb_):
+        cnt = count[t]
+        bb = bbox[t]
         for r in range(1 + t * step, min(1 + (t + 1) * step, rows - 1)):
+            lr = lp[r]
+            ln = lp[r + 1]
+            hr = hp[r]
+            # boundary pairs with the forward neighbours E, SW, S, SE: a
+            # branch-free loop of its own, which the compiler vectorises
             m = 0
             for c in range(1, cols - 1):
-                a = lp[r, c]
-                if a == 0:
-                    continue
-                # boundary pairs with the forward neighbours E, SW, S, SE
-                for b in (lp[r, c + 1], lp[r + 1, c - 1], lp[r + 1, c], lp[r + 1, c + 1]):
-                    if b != a and b != 0:
-                        m += 1
-                e = offset[a - 1] + hp[r, c] - 1
-                # rows only grow within a band: the first pixel of an entry
-                # sets its top row, every pixel its bottom row
-                if count[t, e] == 0:
-                    bbox[t, e, 0] = r
-                count[t, e] += 1
-                bbox[t, e, 2] = r
-                if c < bbox[t, e, 1]:
-                    bbox[t, e, 1] = c
-                if c > bbox[t, e, 3]:
-                    bbox[t, e, 3] = c
+                a = lr[c]
+                nz = a != 0
+                m += nz & (lr[c + 1] != a) & (lr[c + 1] != 0)
+                m += nz & (ln[c - 1] != a) & (ln[c - 1] != 0)
+                m += nz & (ln[c] != a) & (ln[c] != 0)
+                m += nz & (ln[c + 1] != a) & (ln[c + 1] != 0)
             pairs[r] = m
+            # runs of one (basin, height) entry along the row update it once;
+            # rows only grow within a band: the first pixel of an entry sets
+            # its top row, every run its bottom row
+            c = 1
+            while c < cols - 1:
+                a = lr[c]
+                if a == 0:
+                    c += 1
+                    continue
+                v = hr[c]
+                c0 = c
+                c += 1
+                while c < cols - 1 and lr[c] == a and hr[c] == v:
+                    c += 1
+                e = offset[a - 1] + v - 1
+                if cnt[e] == 0:
+                    bb[e, 0] = r
+                cnt[e] += c - c0
+                bb[e, 2] = r
+                if c0 < bb[e, 1]:
+                    bb[e, 1] = c0
+                if c - 1 > bb[e, 3]:
+                    bb[e, 3] = c - 1
     for t in range(1, nb_):
         for e in range(ne):
             count[0, e] += count[t, e]
