@@ -11,7 +11,7 @@ Prints ratios measured in this run (targets from the foundation issue):
 3. the 16 unfurnished ipa maps (../shared/data/rooms/ipa, skipped when
    absent): all of them in under 1 s of compute.
 
-Usage: python benchmarks/rooms.py [--size 4000] [--repeat 3]
+Usage: python benchmarks/rooms.py [--size 4000] [--repeat 7]
 """
 
 import argparse
@@ -59,7 +59,7 @@ def cdt(free):
 
 
 _MEMORY_CHILD = """
-import resource, sys, numpy as np
+import sys, numpy as np
 sys.path.insert(0, {toolkit!r})
 from indoortopo import synthetic
 from indoortopo.pyramid import contraction_pyramid
@@ -69,15 +69,18 @@ free = synthetic.office_floor(({n}, {n}), seed=1).free
 small = synthetic.office_floor((300, 300), seed=1).free
 segment_rooms(small)
 import gc; gc.collect()
-def rss():
+def status(key):
     with open('/proc/self/status') as fh:
         for line in fh:
-            if line.startswith('VmRSS'):
+            if line.startswith(key):
                 return int(line.split()[1]) * 1024
-base = rss()
+# reset the peak (VmHWM) to the current size, so that the generator's
+# temporaries above do not count: see proc(5), /proc/pid/clear_refs
+with open('/proc/self/clear_refs', 'w') as fh:
+    fh.write('5')
+base = status('VmRSS')
 p = contraction_pyramid(free); tree = component_tree(p); rooms = segment_rooms(p, tree=tree)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-print(base, peak)
+print(base, status('VmHWM'))
 """
 
 
@@ -120,24 +123,31 @@ def ipa_maps(repeat):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=4000)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--json", help="also write the figures to this JSON file")
     args = ap.parse_args()
     n = args.size
     free = synthetic.office_floor((n, n), seed=1).free
     job(synthetic.office_floor((300, 300), seed=1).free)  # warm-up (numba compile or cache load)
-    t_cdt, _ = best(lambda: cdt(free), args.repeat)
-    t_job, (p, tree, rooms) = best(lambda: job(free), args.repeat)
+    # cdt and the job alternate, so that both see the same state of a shared
+    # machine; the ratio is of the best runs and, as a check, the median of
+    # the ratios of the pairs.
+    pairs = [(best(lambda: cdt(free), 1)[0], best(lambda: job(free), 1)) for _ in range(args.repeat)]
+    t_cdt = min(c for c, _ in pairs)
+    t_job = min(j for _, (j, _) in pairs)
+    p, tree, rooms = pairs[-1][1][1]
+    median_ratio = float(np.median([j / c for c, (j, _) in pairs]))
     t_h, _ = best(lambda: contraction_pyramid(free), args.repeat)
     t_tree, _ = best(lambda: component_tree(p), args.repeat)
     t_rooms, _ = best(lambda: segment_rooms(p, tree=tree), args.repeat)
     t_vec, layers = best(lambda: room_layers(rooms, transform=Affine(0.05, 0, 0, 0, -0.05, 0), crs=None), 1)
     res = {"size": n, "rooms": rooms.count, "doors": rooms.doors.count, "tree_nodes": tree.n_nodes,
-           "cdt_s": t_cdt, "job_s": t_job, "job_over_cdt": t_job / t_cdt,
+           "cdt_s": t_cdt, "job_s": t_job, "job_over_cdt": t_job / t_cdt, "median_paired_ratio": median_ratio,
            "height_s": t_h, "tree_s": t_tree, "rooms_s": t_rooms, "vectorise_s": t_vec}
     print(f"plan {n} x {n}: {rooms.count} rooms, {rooms.doors.count} doors, {tree.n_nodes} tree nodes")
     print(f"  one distance_transform_cdt      {t_cdt:7.3f} s")
-    print(f"  rooms job in memory             {t_job:7.3f} s  = {t_job / t_cdt:.2f} x cdt   (target <= 1)")
+    print(f"  rooms job in memory             {t_job:7.3f} s  = {t_job / t_cdt:.2f} x cdt   (target <= 1; "
+          f"median of {args.repeat} paired runs {median_ratio:.2f} x)")
     print(f"    heights {t_h:.3f} s, tree {t_tree:.3f} s, rooms+doors {t_rooms:.3f} s")
     print(f"  vectorising (rooms, doors, adjacency) {t_vec:.3f} s = {t_vec / t_cdt:.2f} x cdt")
     bpp = memory(n)
