@@ -224,8 +224,10 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
     rep = tree.rep[tree.kernels[head]]
     max_height = kh[head].astype(np.int32)
     area = np.bincount(room - 1, weights=tree.basin_area, minlength=n).astype(np.int64)
-    members = np.split(np.argsort(room, kind="stable"), np.cumsum(np.bincount(room)[1:])[:-1])
-    doors = _doors(tree, lut, n, pyramid._padded)  # padded heights: nonzero where free
+    order = np.argsort(room, kind="stable")
+    bounds = np.r_[0, np.cumsum(np.bincount(room)[1:])].tolist()
+    members = [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+    doors = _doors(tree, lut, n, _kernels.pad(pyramid.free))
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method)
 
