@@ -1021,3 +1021,177 @@ def test_report_and_model_output_kinds(tmp_path):
         assert check_output_path(tmp_path / good, kind) == tmp_path / good
         with pytest.raises(OutputPathError, match="must end in"):
             check_output_path(tmp_path / bad, kind)
+
+
+# ---------------------------------------------------------------------------
+# Reading vector layers, tables, JSON; checksums
+# ---------------------------------------------------------------------------
+
+
+def garbage(path):
+    path.write_bytes(b"\x00\x01 this is not a vector file \xff\xfe")
+    return path
+
+
+def test_existing_path(tmp_path):
+    assert tio.existing_path(str(tmp_path), "folder") == tmp_path
+    with pytest.raises(InputFileError, match=r"events file .*nope.gpkg does not exist; make it$"):
+        tio.existing_path(tmp_path / "nope.gpkg", "events file", hint="; make it")
+    with pytest.raises(ArgumentError, match="room layer must be a path .*got 3"):
+        tio.existing_path(3, "room layer")
+
+
+def test_list_and_choose_layers(tmp_path):
+    path = write_layers(tmp_path / "topo.gpkg", sample_layers())[0]
+    names = tio.list_layers(path)
+    assert sorted(names) == ["doors", "rooms"]
+    choose = dict(preferred="rooms", what="room layer", option="layer=...")
+    assert tio.choose_layer(path, names, **choose) == "rooms"
+    assert tio.choose_layer(path, names, "doors", **choose) == "doors"
+    assert tio.choose_layer(path, ["only"], **choose) == "only"
+    with pytest.raises(ArgumentError, match=r"has no layer 'hall'; its layers are doors, rooms"):
+        tio.choose_layer(path, ["doors", "rooms"], "hall", **choose)
+    with pytest.raises(ArgumentError, match=r"has the layers a, b; choose the room layer \(layer=\.\.\.\)"):
+        tio.choose_layer(path, ["a", "b"], **choose)
+    with pytest.raises(InputFileError, match="vector file .*nope.gpkg does not exist"):
+        tio.list_layers(tmp_path / "nope.gpkg")
+    with pytest.raises(FormatError, match="cannot read the room layer .*bad.gpkg: "):
+        tio.list_layers(garbage(tmp_path / "bad.gpkg"), what="the room layer")
+
+
+def test_read_vector_roundtrip(tmp_path):
+    gpkg = write_layers(tmp_path / "topo.gpkg", sample_layers())[0]
+    rooms = tio.read_vector(gpkg, layer="rooms", what="room layer")
+    assert isinstance(rooms, gpd.GeoDataFrame) and sorted(rooms["room_id"]) == [1, 2]
+    assert rooms.crs.to_epsg() == 25832
+    shp = write_layers(tmp_path / "shapes", sample_layers())[0]
+    assert tio.read_vector(shp)["room_id"].tolist() == [1, 2]
+    # geometry types are the caller's to check: lines come back as lines
+    assert set(tio.read_vector(gpkg, layer="doors").geom_type) == {"LineString"}
+
+
+def test_read_vector_bad_input(tmp_path):
+    gpkg = write_layers(tmp_path / "topo.gpkg", sample_layers())[0]
+    with pytest.raises(InputFileError, match="events .*nope.gpkg does not exist"):
+        tio.read_vector(tmp_path / "nope.gpkg", what="events")
+    with pytest.raises(FormatError, match=r"cannot read events .*bad.gpkg: "):
+        tio.read_vector(garbage(tmp_path / "bad.gpkg"), what="events")
+    with pytest.raises(FormatError, match=r"cannot read room layer .*topo.gpkg \(layer 'hall'\): "):
+        tio.read_vector(gpkg, layer="hall", what="room layer")
+    assert listing(tmp_path) == ["bad.gpkg", "topo.gpkg"]
+
+
+def test_read_vector_table_without_geometry(tmp_path):
+    (tmp_path / "t.csv").write_text("x,y,n\n1,2,3\n", encoding="utf-8")
+    table = tio.read_vector(tmp_path / "t.csv")
+    assert table["n"].astype(int).tolist() == [3]
+    # no usable geometry: pyogrio gives a DataFrame, fiona a GeoDataFrame of None
+    assert not isinstance(table, gpd.GeoDataFrame) or table.geometry.isna().all()
+
+
+def test_read_table(tmp_path):
+    (tmp_path / "a.csv").write_text("ap_1;ap_2;x\n-40;-70;1.5\n-50;100;2\n", encoding="utf-8")
+    table = tio.read_table(tmp_path / "a.csv", what="fingerprint table")
+    assert list(table.columns) == ["ap_1", "ap_2", "x"] and table["x"].tolist() == [1.5, 2.0]
+    with pytest.raises(InputFileError, match="fingerprint table .*nope.csv does not exist"):
+        tio.read_table(tmp_path / "nope.csv", what="fingerprint table")
+    (tmp_path / "empty.csv").write_bytes(b"")
+    with pytest.raises(FormatError, match=r"cannot read table .*empty.csv as CSV: "):
+        tio.read_table(tmp_path / "empty.csv")
+
+
+def test_read_json(tmp_path):
+    path = write_json(tmp_path / "rec.json", {"plan": "B0_1", "rooms": np.int64(3), "name": "Küche"})
+    assert tio.read_json(path) == {"plan": "B0_1", "rooms": 3, "name": "Küche"}
+    with pytest.raises(InputFileError, match="batch record .*nope.json does not exist"):
+        tio.read_json(tmp_path / "nope.json", what="batch record")
+    (tmp_path / "half.json").write_text('{"plan": "B0', encoding="utf-8")
+    with pytest.raises(FormatError, match=r"cannot read JSON file .*half.json as JSON: "):
+        tio.read_json(tmp_path / "half.json")
+    (tmp_path / "latin.json").write_bytes('{"name": "Küche"}'.encode("latin-1"))
+    with pytest.raises(FormatError, match="as JSON: .*codec can't decode"):
+        tio.read_json(tmp_path / "latin.json")
+    with pytest.raises(FormatError, match="as JSON"):
+        tio.read_json(tmp_path)  # a folder
+
+
+def test_checksums(tmp_path):
+    import hashlib
+
+    data = os.urandom(3 << 19)  # 1.5 MiB: more than one block
+    (tmp_path / "a.bin").write_bytes(data)
+    assert tio.file_checksum(tmp_path / "a.bin") == hashlib.sha256(data).hexdigest()
+    assert tio.dataset_checksum(tmp_path / "a.bin") == tio.file_checksum(tmp_path / "a.bin")
+    with pytest.raises(InputFileError, match="does not exist"):
+        tio.file_checksum(tmp_path / "nope.bin")
+    shp = write_layers(tmp_path / "shapes", sample_layers())[0]
+    before = tio.dataset_checksum(shp)
+    assert before != tio.file_checksum(shp)  # the .dbf, .shx and .prj count too
+    layers = sample_layers()
+    layers["rooms"]["area_m2"] = [5.0, 6.0]  # attributes only: the .shp stays the same
+    write_layers(tmp_path / "shapes", layers)
+    assert tio.dataset_checksum(shp) != before
+    assert len(tio.dataset_checksum(tmp_path / "shapes")) == 64
+
+
+def gpkg_table(path, name):
+    import sqlite3
+
+    con = sqlite3.connect(str(path))
+    try:
+        rows = con.execute(f'SELECT * FROM "{name}" ORDER BY fid').fetchall()
+        meta = con.execute("SELECT data_type, description FROM gpkg_contents WHERE table_name = ?",
+                           (name,)).fetchone()
+        types = [r[2] for r in con.execute(f'PRAGMA table_info("{name}")')]
+    finally:
+        con.close()
+    return rows, meta, types
+
+
+def test_write_layers_with_attribute_table(tmp_path):
+    import pandas as pd
+
+    table = pd.DataFrame({"plan": ["a", "b"], "rooms": [3, 4], "area": [1.5, float("nan")],
+                          "ok": [True, False], "note": [None, "x"]})
+    out = write_layers(tmp_path / "p.gpkg", sample_layers(), tables={"summary": table},
+                       descriptions={"summary": "one row per plan"})
+    assert out == [tmp_path / "p.gpkg"] and listing(tmp_path) == ["p.gpkg"]
+    rows, meta, types = gpkg_table(out[0], "summary")
+    assert rows == [(1, "a", 3, 1.5, 1, None), (2, "b", 4, None, 0, "x")]
+    assert meta == ("attributes", "one row per plan")
+    assert types == ["INTEGER", "TEXT", "INTEGER", "REAL", "INTEGER", "TEXT"]
+    assert sorted(list_layers(out[0])) == ["doors", "rooms", "summary"]
+    assert len(tio.read_vector(out[0], layer="rooms")) == 2
+
+
+def test_write_layers_bad_tables_leave_nothing(tmp_path):
+    import pandas as pd
+
+    table = pd.DataFrame({"n": [1]})
+    cases = [
+        (tmp_path / "shapes", {"t": table}, None, OutputPathError, "attribute tables need a GeoPackage"),
+        (tmp_path / "a.gpkg", {"rooms": table}, None, ArgumentError, "name of a layer and of a table"),
+        (tmp_path / "a.gpkg", {"a b": table}, None, ArgumentError, "table name 'a b'"),
+        (tmp_path / "a.gpkg", {"t": [1, 2]}, None, ArgumentError, "must be a pandas.DataFrame"),
+        (tmp_path / "a.gpkg", {"t": sample_layers()["rooms"]}, None, ArgumentError, "without geometry"),
+        (tmp_path / "a.gpkg", {"t": pd.DataFrame({'a"b': [1]})}, None, ArgumentError, "column names"),
+        (tmp_path / "a.gpkg", {"t": pd.DataFrame({"fid": [1]})}, None, ArgumentError, "not 'fid'"),
+        (tmp_path / "a.gpkg", {"t": table}, {"u": "x"}, ArgumentError, "one of tables"),
+        (tmp_path / "a.gpkg", None, {"u": "x"}, ArgumentError, "pass tables= too"),
+        # a value sqlite cannot store fails while writing: nothing is left behind
+        (tmp_path / "a.gpkg", {"t": pd.DataFrame({"v": [[1, 2]]})}, None, ArgumentError,
+         r"cannot write the table 't' to .*a.gpkg"),
+    ]
+    for path, tables, descriptions, error, match in cases:
+        with pytest.raises(error, match=match):
+            write_layers(path, sample_layers(), tables=tables, descriptions=descriptions)
+        assert listing(tmp_path) == []
+
+
+def test_write_layers_table_failure_keeps_old_file(tmp_path):
+    import pandas as pd
+
+    target = write_layers(tmp_path / "p.gpkg", {"old": sample_layers()["rooms"]})[0]
+    with pytest.raises(ArgumentError, match="cannot write the table"):
+        write_layers(target, sample_layers(), tables={"t": pd.DataFrame({"v": [{"a": 1}]})})
+    assert listing(tmp_path) == ["p.gpkg"] and list_layers(target) == ["old"]

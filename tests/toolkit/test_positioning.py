@@ -271,6 +271,29 @@ def test_read_rooms_from_rooms_output(office, tmp_path):
         P.read_rooms(tmp_path / "rooms.gpkg", id_field="room")
 
 
+def test_reading_files_bad_input(tmp_path):
+    t = _table().assign(pid=range(1, 8))
+    points = gpd.GeoDataFrame(t, geometry=[Point(x, y) for x, y in zip(t.x, t.y)], crs=CRS)
+    gpkg = io.write_layers(tmp_path / "survey.gpkg", {"walk_a": points, "walk_b": points})[0]
+    assert len(P.read_fingerprints(gpkg, layer="walk_b")) == 7
+    with pytest.raises(ArgumentError, match=r"has the layers walk_a, walk_b; choose the fingerprint "
+                                            r"layer \(layer=\.\.\. / --fp-layer\)"):
+        P.read_fingerprints(gpkg)
+    with pytest.raises(InputFileError, match=r"fingerprint file .*nope.csv does not exist"):
+        P.read_fingerprints(tmp_path / "nope.csv")
+    (tmp_path / "bad.gpkg").write_bytes(b"not a GeoPackage")
+    with pytest.raises(FormatError, match=r"cannot read fingerprint layer .*bad.gpkg: "):
+        P.read_fingerprints(tmp_path / "bad.gpkg")
+    with pytest.raises(FormatError, match=r"cannot read room layer .*bad.gpkg: "):
+        P.read_rooms(tmp_path / "bad.gpkg")
+    (tmp_path / "empty.csv").write_bytes(b"")
+    with pytest.raises(FormatError, match=r"cannot read fingerprint table .*empty.csv as CSV"):
+        P.read_fingerprints(tmp_path / "empty.csv")
+    # a point layer is read as it is and refused as rooms
+    with pytest.raises(FormatError, match="must hold polygons, got Point"):
+        P.read_rooms(gpkg, layer="walk_a", id_field="pid")
+
+
 # ---------------------------------------------------------------- models and prediction
 
 

@@ -11,7 +11,7 @@ from affine import Affine
 from shapely.geometry import Point, box
 
 from indoortopo import cli, io, stats
-from indoortopo.errors import ArgumentError, FormatError
+from indoortopo.errors import ArgumentError, FormatError, InputFileError
 from indoortopo.jobs import rooms_job
 
 esda = stats.esda
@@ -148,6 +148,42 @@ def test_values_counts_weights_area_outside_and_reprojection(layers):
 def test_bad_events(layers, make, exc, match):
     with pytest.raises(exc, match=match):
         stats.room_values(layers, make(layers["rooms"]))
+
+
+def test_read_room_layers_and_events_from_files(layers, tmp_path):
+    gpkg = io.write_layers(tmp_path / "rooms.gpkg", layers)[0]
+    got = stats.read_room_layers(gpkg)
+    assert got["source"] == str(gpkg) and len(got["rooms"]) == N * N
+    assert len(got["adjacency"]) == len(layers["adjacency"]) and len(got["doors"]) == len(layers["doors"])
+    io.write_layers(tmp_path / "shp", layers)
+    got = stats.read_room_layers(tmp_path / "shp")
+    assert len(got["rooms"]) == N * N and len(got["adjacency"]) == len(layers["adjacency"])
+    with pytest.raises(InputFileError, match=r"room layer .*nope.gpkg does not exist; make it with "
+                                             r"'indoortopo rooms PLAN -o ROOMS.gpkg'"):
+        stats.read_room_layers(tmp_path / "nope.gpkg")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputFileError, match="no rooms.shp in the folder"):
+        stats.read_room_layers(tmp_path / "empty")
+    (tmp_path / "bad.gpkg").write_bytes(b"not a GeoPackage")
+    with pytest.raises(FormatError, match=r"cannot read the room layer .*bad.gpkg: "):
+        stats.read_room_layers(tmp_path / "bad.gpkg")
+    two = io.write_layers(tmp_path / "two.gpkg", {"a": layers["rooms"], "b": layers["rooms"]})[0]
+    with pytest.raises(ArgumentError, match=r"has the layers a, b; choose the room layer "
+                                            r"\(layer=\.\.\. / --rooms-layer\)"):
+        stats.read_room_layers(two)
+    with pytest.raises(ArgumentError, match="has no layer 'hall'; its layers are a, b"):
+        stats.read_room_layers(two, layer="hall")
+    assert len(stats.read_room_layers(two, layer="b")["rooms"]) == N * N
+    # events: a polygon layer is read as it is and refused when counted
+    polygons = stats.read_events(gpkg, layer="rooms")
+    with pytest.raises(FormatError, match="events must be points, got Polygon"):
+        stats.room_values(layers, polygons)
+    with pytest.raises(ArgumentError, match=r"has the layers .*; choose the events layer"):
+        stats.read_events(gpkg)
+    with pytest.raises(InputFileError, match=r"events file .*nope.gpkg does not exist"):
+        stats.read_events(tmp_path / "nope.gpkg")
+    with pytest.raises(FormatError, match=r"cannot read events .*bad.gpkg: "):
+        stats.read_events(tmp_path / "bad.gpkg")
 
 
 def test_bad_fields_and_rooms(layers):

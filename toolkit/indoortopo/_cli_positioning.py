@@ -69,11 +69,10 @@ def _simulate(args, progress):
 def _train(args, progress):
     from . import io
     from .positioning import OutsideRoomsWarning, label_fingerprints, read_rooms, train_room_classifier
-    from .positioning import _io as pio
     from .positioning.report import write_report
-    pio.check_output(args.output, "model")
+    io.check_output_path(args.output, "model")
     if args.report:
-        pio.check_output(args.report, "html")
+        io.check_output_path(args.report, "html")
     if args.validation:
         io.check_output_path(args.validation, "vector")
     progress(0.0, f"reading {args.rooms} and {args.fingerprints}")

@@ -63,7 +63,6 @@ import math
 import os
 import re
 import shutil
-import sqlite3
 import sys
 import tempfile
 import time
@@ -468,12 +467,9 @@ def estimate_memory(plan):
 
 
 def file_checksum(path):
-    """SHA-256 hex digest of a file (read in 1 MiB chunks)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+    """SHA-256 hex digest of a file (read in 1 MiB chunks); see :func:`indoortopo.io.file_checksum`."""
+    from .io import file_checksum as checksum
+    return checksum(path)
 
 
 def _input_checksum(path):
@@ -619,21 +615,22 @@ def _record_path(out, plan_id):
 
 
 def _read_record(out, plan_id):
-    p = _record_path(out, plan_id)
+    from .io import read_json
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        return read_json(_record_path(out, plan_id), what="batch record")
+    except (OSError, ValueError):  # missing or unreadable: the plan runs again
         return None
 
 
 def read_records(output):
     """All per-plan records of an output folder, as ``{plan_id: dict}``."""
+    from .io import read_json
     folder = Path(os.fspath(output)) / "records"
     out = {}
     if folder.is_dir():
         for p in sorted(folder.glob("*.json")):
             try:
-                out[p.stem] = json.loads(p.read_text(encoding="utf-8"))
+                out[p.stem] = read_json(p, what="batch record")
             except (OSError, ValueError):
                 continue
     return out
@@ -1178,40 +1175,7 @@ def _crs_key(crs):
     if epsg:
         return f"epsg{epsg}"
     name = getattr(crs, "name", "") or "crs"
-    return _slug(name.lower())[:40]
-
-
-def _write_attribute_table(gpkg, name, frame):
-    """Add a non-spatial table to a GeoPackage (data_type 'attributes')."""
-    cols = list(frame.columns)
-    types = {}
-    for c in cols:
-        kind = frame[c].dtype.kind
-        types[c] = "INTEGER" if kind in "iub" else "REAL" if kind == "f" else "TEXT"
-    con = sqlite3.connect(str(gpkg))
-    try:
-        defs = ", ".join(f'"{c}" {types[c]}' for c in cols)
-        con.execute(f'CREATE TABLE "{name}" (fid INTEGER PRIMARY KEY AUTOINCREMENT, {defs})')
-        rows = []
-        for rec in frame.itertuples(index=False):
-            row = []
-            for v in rec:
-                if v is None or (isinstance(v, float) and math.isnan(v)):
-                    row.append(None)
-                elif hasattr(v, "item"):
-                    row.append(v.item())
-                else:
-                    row.append(v)
-            rows.append(row)
-        marks = ", ".join("?" for _ in cols)
-        con.executemany(f'INSERT INTO "{name}" ({", ".join(chr(34) + c + chr(34) for c in cols)}) '
-                        f"VALUES ({marks})", rows)
-        con.execute("INSERT INTO gpkg_contents (table_name, data_type, identifier, description, "
-                    "last_change) VALUES (?, 'attributes', ?, ?, strftime('%Y-%m-%dT%H:%M:%fZ','now'))",
-                    (name, name, "indoortopo batch summary: one row per plan"))
-        con.commit()
-    finally:
-        con.close()
+    return _slug(name.lower()).replace(".", "_")[:40]  # a layer name: no dots
 
 
 def merge_outputs(output, path, *, target_crs=None):
@@ -1244,7 +1208,6 @@ def merge_outputs(output, path, *, target_crs=None):
     import geopandas as gpd
     import pandas as pd
     from . import io
-    from ._atomic import atomic_path
 
     out = Path(os.fspath(output)).expanduser()
     p = io.check_output_path(path, "vector")
@@ -1273,7 +1236,7 @@ def merge_outputs(output, path, *, target_crs=None):
         if rec.get("status") != "done" or not rec.get("output") or not Path(rec["output"]).is_file():
             continue
         for key in ("rooms", "doors"):
-            gdf = gpd.read_file(rec["output"], layer=key)
+            gdf = io.read_vector(rec["output"], layer=key, what="plan output")
             crs = gdf.crs
             if target is not None and crs is not None and (crs.is_projected or crs.is_geographic):
                 gdf = gdf.to_crs(target)
@@ -1289,13 +1252,10 @@ def merge_outputs(output, path, *, target_crs=None):
             merged = gpd.GeoDataFrame(pd.concat(frames, ignore_index=True), geometry=frames[0].geometry.name,
                                       crs=crs)
             layers[key if single else f"{key}_{gkey}"] = merged
+    if not layers:
+        # no plan done: an empty rooms layer, so the GeoPackage has its metadata tables
+        layers["rooms"] = gpd.GeoDataFrame({"plan": []}, geometry=[], crs=None)
     table = pd.DataFrame(summary, columns=list(SUMMARY_COLUMNS))
-    with atomic_path(p) as tmp:
-        for name, gdf in layers.items():
-            io._to_file(gdf, tmp, name, "GPKG")
-        if not layers:
-            # an empty GeoPackage still needs its metadata tables
-            empty = gpd.GeoDataFrame({"plan": []}, geometry=[], crs=None)
-            io._to_file(empty, tmp, "rooms", "GPKG")
-        _write_attribute_table(tmp, "summary", table)
+    io.write_layers(p, layers, tables={"summary": table},
+                    descriptions={"summary": "indoortopo batch summary: one row per plan"})
     return p

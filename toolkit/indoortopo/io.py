@@ -13,6 +13,11 @@ Inputs read by :func:`read_floorplan`:
 * ROS ``map_server`` YAML files (the image they name, with ROS semantics);
 * Moving AI ``.map`` grids (``type octile``).
 
+Other inputs are read as they are, for the caller to check: vector layers
+(:func:`read_vector`, :func:`list_layers`, :func:`choose_layer`), CSV tables
+(:func:`read_table`) and JSON (:func:`read_json`); :func:`file_checksum` and
+:func:`dataset_checksum` hash files for provenance.
+
 Writers (:func:`write_raster`, :func:`write_layers`, :func:`write_json`,
 :func:`write_text`, :func:`write_png`, :func:`atomic_output`) validate the
 output path first (:func:`check_output_path`) and are atomic: they write into
@@ -20,6 +25,7 @@ a hidden temporary folder beside the destination and move the finished file
 into place, so a failure leaves nothing behind and never a half-written file.
 """
 
+import hashlib
 import json
 import math
 import os
@@ -51,6 +57,14 @@ __all__ = [
     "Floorplan",
     "floorplan_from_array",
     "read_floorplan",
+    "existing_path",
+    "list_layers",
+    "choose_layer",
+    "read_vector",
+    "read_table",
+    "read_json",
+    "file_checksum",
+    "dataset_checksum",
     "check_output_path",
     "vector_driver",
     "write_raster",
@@ -617,12 +631,9 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
 
 
 def _input_path(path):
-    try:
-        p = Path(os.fspath(path)).expanduser()
-    except TypeError:
-        raise ArgumentError(f"path must be a file path (str or os.PathLike), got {path!r}") from None
-    if not p.exists():
-        raise InputFileError(f"floorplan file {p} does not exist")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ArgumentError(f"path must be a file path (str or os.PathLike), got {path!r}")
+    p = existing_path(path, "floorplan file")
     if p.is_dir():
         raise InputFileError(f"floorplan path {p} is a folder; give a raster, .yaml or .map file")
     return p
@@ -999,6 +1010,214 @@ def _read_movingai(p, invert, pixel_size):
         + ")"
     )
     return Floorplan(free, transform, None, source)
+
+
+# ---------------------------------------------------------------------------
+# Vector layers, tables, JSON and checksums
+# ---------------------------------------------------------------------------
+
+
+def existing_path(path, what, *, hint=""):
+    """``path`` as an existing :class:`pathlib.Path` (a file or a folder).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    what : str
+        What the path is, for the messages (e.g. ``"events file"``).
+    hint : str, optional
+        Appended to the message of a missing path (e.g. how to make it).
+
+    Raises
+    ------
+    ArgumentError
+        ``path`` is not a path.
+    InputFileError
+        Nothing exists at ``path``: ``"{what} {path} does not exist{hint}"``.
+
+    Examples
+    --------
+    >>> existing_path("no-such-file.gpkg", "room layer")
+    Traceback (most recent call last):
+    ...
+    indoortopo.errors.InputFileError: room layer no-such-file.gpkg does not exist
+    """
+    try:
+        p = Path(os.fspath(path)).expanduser()
+    except TypeError:
+        raise ArgumentError(f"{what} must be a path (str or os.PathLike), got {path!r}") from None
+    if not p.exists():
+        raise InputFileError(f"{what} {p} does not exist{hint}")
+    return p
+
+
+def list_layers(path, *, what="vector file"):
+    """Layer names of a vector file (pyogrio when present, else fiona).
+
+    A missing file raises :class:`InputFileError`, one GDAL cannot read
+    :class:`FormatError` (``"cannot read {what} {path}: ..."``).
+    """
+    p = existing_path(path, what)
+    try:
+        try:
+            import pyogrio
+        except ImportError:
+            import fiona
+            return list(fiona.listlayers(str(p)))
+        return [str(r[0]) for r in pyogrio.list_layers(str(p))]
+    except Exception as exc:  # GDAL drivers raise many kinds
+        raise FormatError(f"cannot read {what} {p}: {exc}") from None
+
+
+def choose_layer(path, names, layer=None, *, preferred, what, option):
+    """The layer to read from a file with the layers ``names``.
+
+    ``layer`` when given (it must exist), else ``preferred`` when the file
+    has it, else the only layer.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file, for the messages.
+    names : sequence of str
+        Its layers (:func:`list_layers`).
+    layer : str, optional
+    preferred : str
+    what, option : str
+        What the layer is and how to choose it, for the messages (e.g.
+        ``"room layer"``, ``"layer=... / --rooms-layer"``).
+
+    Raises
+    ------
+    ArgumentError
+        ``layer`` is not in the file, or the file has several layers and
+        none is ``preferred``.
+
+    Examples
+    --------
+    >>> choose_layer("x.gpkg", ["doors", "rooms"], preferred="rooms", what="room layer", option="layer=")
+    'rooms'
+    """
+    if layer is not None:
+        if layer not in names:
+            raise ArgumentError(f"{path} has no layer {layer!r}; its layers are {', '.join(names)}")
+        return layer
+    if preferred in names:
+        return preferred
+    if len(names) == 1:
+        return names[0]
+    raise ArgumentError(f"{path} has the layers {', '.join(names)}; choose the {what} ({option})")
+
+
+def read_vector(path, *, layer=None, what="vector layer"):
+    """Read one layer of a vector file (any format GDAL reads).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        GeoPackage, Shapefile, GeoJSON, CSV, ...
+    layer : str, optional
+        Layer of a multi-layer file (default: the first).
+    what : str
+        What the layer is, for the messages (e.g. ``"events"``).
+
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        A table without geometry comes as a plain pandas DataFrame (with
+        pyogrio; fiona gives a GeoDataFrame without geometries).  Which
+        geometry types and fields are acceptable is for the caller to check.
+
+    Raises
+    ------
+    InputFileError
+        No such file.
+    FormatError
+        GDAL cannot read it, or it has no layer ``layer``:
+        ``"cannot read {what} {path} (layer ...): ..."``.
+    """
+    p = existing_path(path, what)
+    import geopandas as gpd  # heavy: only when a layer is read
+
+    try:
+        if layer is None:
+            return gpd.read_file(p)
+        return gpd.read_file(p, layer=layer)
+    except Exception as exc:  # GDAL drivers raise many kinds
+        raise FormatError(f"cannot read {what} {p}"
+                          + (f" (layer {layer!r})" if layer else "") + f": {exc}") from None
+
+
+def read_table(path, *, what="table"):
+    """Read a CSV or text table (any delimiter pandas sniffs) as a pandas DataFrame.
+
+    Raises
+    ------
+    InputFileError
+        No such file.
+    FormatError
+        Not a table: ``"cannot read {what} {path} as CSV: ..."``.
+    """
+    p = existing_path(path, what)
+    import pandas as pd
+
+    try:
+        return pd.read_csv(p, sep=None, engine="python")
+    except Exception as exc:  # pandas raises many kinds (ParserError, UnicodeDecodeError, ...)
+        raise FormatError(f"cannot read {what} {p} as CSV: {exc}") from None
+
+
+def read_json(path, *, what="JSON file"):
+    """Read a UTF-8 JSON file (as :func:`write_json` writes it).
+
+    A missing file raises :class:`InputFileError`; an unreadable one, or
+    one that is not JSON, :class:`FormatError` (``"cannot read {what}
+    {path} as JSON: ..."``).
+    """
+    p = existing_path(path, what)
+    try:
+        with open(p, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as exc:  # ValueError: JSONDecodeError, UnicodeDecodeError
+        raise FormatError(f"cannot read {what} {p} as JSON: {exc}") from None
+
+
+def _sha256(files):
+    h = hashlib.sha256()
+    for f in files:
+        with open(f, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    return h.hexdigest()
+
+
+def file_checksum(path):
+    """SHA-256 (hex) of a file's bytes, read in 1 MiB blocks.
+
+    Raises
+    ------
+    InputFileError
+        No such file.
+    """
+    return _sha256([existing_path(path, "file")])
+
+
+def dataset_checksum(path):
+    """SHA-256 (hex) of a vector dataset: a file, a shapefile set or a folder.
+
+    A ``.shp`` path hashes its ``.shp``, ``.dbf``, ``.shx`` and ``.prj``
+    files, a folder every file in it (sorted by name), anything else the
+    file itself (as :func:`file_checksum`).
+    """
+    p = existing_path(path, "vector dataset")
+    if p.is_dir():
+        files = sorted(f for f in p.iterdir() if f.is_file())
+    elif p.suffix.lower() == ".shp":
+        files = sorted(f for f in p.parent.glob(p.stem + ".*")
+                       if f.suffix.lower() in (".shp", ".dbf", ".shx", ".prj"))
+    else:
+        files = [p]
+    return _sha256(files)
 
 
 # ---------------------------------------------------------------------------
@@ -1396,7 +1615,78 @@ def _to_file(gdf, target, layer, driver):
             gdf.to_file(target, driver=driver)
 
 
-def write_layers(path, layers):
+def _check_tables(tables, descriptions, layers, driver, p):
+    """Validated (tables, descriptions) of :func:`write_layers`, as dicts."""
+    if not tables:
+        if descriptions:
+            raise ArgumentError("descriptions= describes tables; pass tables= too")
+        return {}, {}
+    if driver != "GPKG":
+        raise OutputPathError(f"attribute tables need a GeoPackage: write {p} as a .gpkg file")
+    if not isinstance(tables, Mapping):
+        raise ArgumentError("tables must be a mapping of table name -> pandas.DataFrame")
+    descriptions = {} if descriptions is None else descriptions
+    if not isinstance(descriptions, Mapping) or not set(descriptions) <= set(tables):
+        raise ArgumentError("descriptions must be a mapping of table name (one of tables) -> text")
+    import pandas as pd
+
+    for name, frame in tables.items():
+        if not isinstance(name, str) or not _LAYER_NAME.match(name):
+            raise ArgumentError(f"table name {name!r} must be letters, digits, '_' or '-'")
+        if name in layers:
+            raise ArgumentError(f"{name!r} is the name of a layer and of a table; rename one")
+        if not isinstance(frame, pd.DataFrame) or any(
+                c.__name__ == "GeoDataFrame" for c in type(frame).__mro__):
+            raise ArgumentError(f"table {name!r} must be a pandas.DataFrame without geometry, "
+                                f"got {type(frame).__name__}")
+        bad = [c for c in frame.columns if not isinstance(c, str) or '"' in c or c.lower() == "fid"]
+        if bad:
+            raise ArgumentError(f"table {name!r} has the column(s) {', '.join(map(repr, bad))}; "
+                                "column names must be text without '\"' and not 'fid'")
+        if not isinstance(descriptions.get(name, ""), str):
+            raise ArgumentError(f"the description of table {name!r} must be a str")
+    return dict(tables), dict(descriptions)
+
+
+def _write_attribute_table(gpkg, name, frame, description, p):
+    """Add a non-spatial table to a GeoPackage (``data_type`` 'attributes')."""
+    import sqlite3
+
+    cols = list(frame.columns)
+    types = {}
+    for c in cols:
+        kind = frame[c].dtype.kind
+        types[c] = "INTEGER" if kind in "iub" else "REAL" if kind == "f" else "TEXT"
+    rows = []
+    for rec in frame.itertuples(index=False):
+        row = []
+        for v in rec:
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                row.append(None)
+            elif hasattr(v, "item"):
+                row.append(v.item())
+            else:
+                row.append(v)
+        rows.append(row)
+    con = sqlite3.connect(str(gpkg))
+    try:
+        defs = "".join(f', "{c}" {types[c]}' for c in cols)
+        con.execute(f'CREATE TABLE "{name}" (fid INTEGER PRIMARY KEY AUTOINCREMENT{defs})')
+        if cols:
+            quoted = ", ".join(f'"{c}"' for c in cols)
+            marks = ", ".join("?" for _ in cols)
+            con.executemany(f'INSERT INTO "{name}" ({quoted}) VALUES ({marks})', rows)
+        con.execute("INSERT INTO gpkg_contents (table_name, data_type, identifier, description, "
+                    "last_change) VALUES (?, 'attributes', ?, ?, strftime('%Y-%m-%dT%H:%M:%fZ','now'))",
+                    (name, name, description))
+        con.commit()
+    except sqlite3.Error as exc:
+        raise ArgumentError(f"cannot write the table {name!r} to {p}: {exc}") from None
+    finally:
+        con.close()
+
+
+def write_layers(path, layers, *, tables=None, descriptions=None):
     """Write vector layers to a GeoPackage or shapefiles, atomically.
 
     Parameters
@@ -1409,6 +1699,13 @@ def write_layers(path, layers):
         * ``x.shp``: one ``x_<key>.shp`` set per key, beside it.
     layers : Mapping[str, geopandas.GeoDataFrame]
         Layer name -> data.  Names are letters, digits, ``_`` and ``-``.
+    tables : Mapping[str, pandas.DataFrame], optional
+        GeoPackage only: attribute tables (no geometry; ``data_type``
+        ``attributes``) written beside the layers.  Integer and boolean
+        columns become INTEGER, float REAL, anything else TEXT; NaN and
+        None become NULL.
+    descriptions : Mapping[str, str], optional
+        Description of each table in the GeoPackage's contents.
 
     Returns
     -------
@@ -1418,9 +1715,10 @@ def write_layers(path, layers):
     Raises
     ------
     OutputPathError
-        Bad path, or (shapefile) a field name longer than 10 bytes.
+        Bad path, (shapefile) a field name longer than 10 bytes, or tables
+        for shapefiles.
     ArgumentError
-        Empty mapping, bad layer name or value.
+        Empty mapping, bad layer or table name or value.
 
     Notes
     -----
@@ -1431,10 +1729,13 @@ def write_layers(path, layers):
     p = check_output_path(path, "vector")
     driver = vector_driver(p)
     _check_layers(layers, driver, p)
+    tables, descriptions = _check_tables(tables, descriptions, layers, driver, p)
     if driver == "GPKG":
         with atomic_path(p) as tmp:
             for key, gdf in layers.items():
                 _to_file(gdf, tmp, key, driver)
+            for name, frame in tables.items():
+                _write_attribute_table(tmp, name, frame, descriptions.get(name, ""), p)
         return [p]
     if p.suffix.lower() == ".shp":
         folder, names = p.parent, {key: f"{p.stem}_{key}" for key in layers}

@@ -159,25 +159,6 @@ def _seeded(seed):
 # ---------------------------------------------------------------------------
 
 
-def _list_layers(path):
-    try:
-        import pyogrio
-        return [str(r[0]) for r in pyogrio.list_layers(path)]
-    except ImportError:
-        import fiona
-        return list(fiona.listlayers(str(path)))
-
-
-def _read_vector(path, layer=None, what="layer"):
-    try:
-        if layer is None:
-            return gpd.read_file(path)
-        return gpd.read_file(path, layer=layer)
-    except Exception as exc:  # GDAL drivers raise many kinds
-        raise FormatError(f"cannot read {what} {path}"
-                          + (f" (layer {layer!r})" if layer else "") + f": {exc}") from None
-
-
 def read_room_layers(path, *, layer=None):
     """Read a room layer and, when present, its ``adjacency`` and ``doors`` layers.
 
@@ -198,10 +179,10 @@ def read_room_layers(path, *, layer=None):
         ``{"rooms": GeoDataFrame, "adjacency": GeoDataFrame or None, "doors":
         GeoDataFrame or None, "source": str}``.
     """
-    p = Path(os.fspath(path)).expanduser()
-    if not p.exists():
-        raise InputFileError(f"room layer {p} does not exist; make it with "
-                             "'indoortopo rooms PLAN -o ROOMS.gpkg'")
+    from . import io
+
+    p = io.existing_path(path, "room layer",
+                         hint="; make it with 'indoortopo rooms PLAN -o ROOMS.gpkg'")
     out = {"rooms": None, "adjacency": None, "doors": None, "source": str(p)}
     if p.is_dir() or p.suffix.lower() == ".shp":
         if p.is_dir():
@@ -212,31 +193,20 @@ def read_room_layers(path, *, layer=None):
             rooms_path = p
         if not rooms_path.is_file():
             raise InputFileError(f"no rooms.shp in the folder {p}; give the room shapefile itself")
-        out["rooms"] = _read_vector(rooms_path, what="room layer")
+        out["rooms"] = io.read_vector(rooms_path, what="room layer")
         if prefix is not None:
             for key in ("adjacency", "doors"):
                 side = folder / f"{prefix}{key}.shp"
                 if side.is_file():
-                    out[key] = _read_vector(side, what=f"{key} layer")
+                    out[key] = io.read_vector(side, what=f"{key} layer")
         return out
-    try:
-        names = _list_layers(p)
-    except Exception as exc:
-        raise FormatError(f"cannot read the room layer {p}: {exc}") from None
-    if layer is None:
-        if "rooms" in names:
-            layer = "rooms"
-        elif len(names) == 1:
-            layer = names[0]
-        else:
-            raise ArgumentError(f"{p} has the layers {', '.join(names)}; choose the room layer "
-                                "(layer=... / --rooms-layer)")
-    elif layer not in names:
-        raise ArgumentError(f"{p} has no layer {layer!r}; its layers are {', '.join(names)}")
-    out["rooms"] = _read_vector(p, layer, what="room layer")
+    names = io.list_layers(p, what="the room layer")
+    layer = io.choose_layer(p, names, layer, preferred="rooms", what="room layer",
+                            option="layer=... / --rooms-layer")
+    out["rooms"] = io.read_vector(p, layer=layer, what="room layer")
     for key in ("adjacency", "doors"):
         if key in names and key != layer:
-            out[key] = _read_vector(p, key, what=f"{key} layer")
+            out[key] = io.read_vector(p, layer=key, what=f"{key} layer")
     return out
 
 
@@ -246,18 +216,18 @@ def read_events(path, *, layer=None):
     Returns a GeoDataFrame, or a plain DataFrame for a table without
     geometry (which :func:`room_values` then refuses with an explanation).
     """
-    p = Path(os.fspath(path)).expanduser()
-    if not p.exists():
-        raise InputFileError(f"events file {p} does not exist")
+    from . import io
+
+    p = io.existing_path(path, "events file")
     if layer is None and p.is_file():
         try:
-            names = _list_layers(p)
-        except Exception:
+            names = io.list_layers(p)
+        except FormatError:
             names = []
         if len(names) > 1:
             raise ArgumentError(f"{p} has the layers {', '.join(names)}; choose the events layer "
                                 "(layer=... / --events-layer)")
-    return _read_vector(p, layer, what="events")
+    return io.read_vector(p, layer=layer, what="events")
 
 
 # ---------------------------------------------------------------------------

@@ -206,10 +206,10 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
         classifier = self.CLASSIFIERS[self.parameterAsEnum(parameters, self.CLASSIFIER, context)]
         cv = self.CV_GROUPS[self.parameterAsEnum(parameters, self.CV, context)]
         with adapter.toolkit_errors():
-            from indoortopo.positioning import _io as pio
-            pio.check_output(model_path, "model")
+            from indoortopo import io as tio
+            tio.check_output_path(model_path, "model")
             if report_path:
-                pio.check_output(report_path, "html")
+                tio.check_output_path(report_path, "html")
             rl = _rooms(pos, rooms_layer, adjacency,
                         self.parameterAsString(parameters, self.ROOM_ID, context) or "room_id", feedback)
             fp = _fingerprints(pos, fp_layer, self.parameterAsString(parameters, self.AP_PREFIX, context),

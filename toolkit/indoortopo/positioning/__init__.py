@@ -79,9 +79,9 @@ import geopandas as gpd
 from shapely.geometry import Point
 
 from .. import __version__ as _indoortopo_version
+from .. import io
 from .._validate import Progress, choice
 from ..errors import ArgumentError, FormatError
-from . import _io
 from ._features import CLASSIFIER_NAMES, CLASSIFIERS, SCALINGS, RSSIFeatures, check_classifier, make_pipeline
 
 __all__ = [
@@ -468,14 +468,23 @@ def read_fingerprints(path, *, layer=None, **options):
     -------
     Fingerprints
     """
-    p = _io.input_path(path, "fingerprint file")
+    p = io.existing_path(path, "fingerprint file")
     if p.suffix.lower() in (".csv", ".txt", ".tsv"):
-        frame = _io.read_table(p, "fingerprint table")
+        frame = io.read_table(p, what="fingerprint table")
     else:
-        name = _io.choose_layer(p, layer, "fingerprints", "fingerprint layer", "layer=... / --fp-layer") \
+        name = io.choose_layer(p, io.list_layers(p, what="fingerprint layer"), layer,
+                               preferred="fingerprints", what="fingerprint layer",
+                               option="layer=... / --fp-layer") \
             if p.is_file() and p.suffix.lower() != ".shp" else None
-        frame = _io.read_vector(p, name, what="fingerprint layer")
+        frame = _read_layer(p, name, what="fingerprint layer")
     return fingerprints_from_frame(frame, source=str(p), **options)
+
+
+def _read_layer(path, layer=None, *, what):
+    """:func:`indoortopo.io.read_vector`; a table without geometry is fine here (no warning)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return io.read_vector(path, layer=layer, what=what)
 
 
 # ---------------------------------------------------------------------------
@@ -594,7 +603,7 @@ def read_rooms(path, *, layer=None, id_field="room_id"):
         Without an adjacency layer ``adjacency`` is None (the share of
         errors in door-adjacent rooms is then not reported).
     """
-    p = _io.input_path(path, "room layer")
+    p = io.existing_path(path, "room layer")
     adjacency = None
     if p.is_dir() or p.suffix.lower() == ".shp":
         rooms_path = p / "rooms.shp" if p.is_dir() else p
@@ -602,16 +611,18 @@ def read_rooms(path, *, layer=None, id_field="room_id"):
             raise FormatError(f"no rooms.shp in the folder {p}; give the room shapefile itself")
         stem = rooms_path.stem
         prefix = stem[: -len("rooms")] if stem.endswith("rooms") else None
-        rooms = _io.read_vector(rooms_path, what="room layer")
+        rooms = _read_layer(rooms_path, what="room layer")
         if prefix is not None and (rooms_path.parent / f"{prefix}adjacency.shp").is_file():
-            adjacency = _io.read_vector(rooms_path.parent / f"{prefix}adjacency.shp", what="adjacency layer")
-        checksum = _io.file_checksum(rooms_path)
+            adjacency = _read_layer(rooms_path.parent / f"{prefix}adjacency.shp", what="adjacency layer")
+        checksum = io.dataset_checksum(rooms_path)
     else:
-        name = _io.choose_layer(p, layer, "rooms", "room layer", "layer=... / --rooms-layer")
-        rooms = _io.read_vector(p, name, what="room layer")
-        if "adjacency" in _io.list_layers(p) and name != "adjacency":
-            adjacency = _io.read_vector(p, "adjacency", what="adjacency layer")
-        checksum = _io.file_checksum(p)
+        names = io.list_layers(p, what="room layer")
+        name = io.choose_layer(p, names, layer, preferred="rooms", what="room layer",
+                               option="layer=... / --rooms-layer")
+        rooms = _read_layer(p, name, what="room layer")
+        if "adjacency" in names and name != "adjacency":
+            adjacency = _read_layer(p, "adjacency", what="adjacency layer")
+        checksum = io.dataset_checksum(p)
     return rooms_layer(rooms, adjacency, id_field=id_field, source=str(p), checksum=checksum)
 
 
@@ -1046,7 +1057,7 @@ class RoomModel:
         payload = {"format": MODEL_FORMAT, **{f: getattr(self, f) for f in (
             "pipeline", "access_points", "classifier", "scaling", "not_heard", "rooms", "versions",
             "scores", "parameters", "created")}, "classes": np.asarray(self.classes)}
-        with _io.atomic(path, "model") as tmp:
+        with io.atomic_output(path, "model") as tmp:
             joblib.dump(payload, tmp, compress=3)
         return Path(os.fspath(path)).expanduser()
 
@@ -1062,7 +1073,7 @@ def load_model(path):
         Not an indoortopo room model.
     """
     import joblib
-    p = _io.input_path(path, "model file")
+    p = io.existing_path(path, "model file")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # sklearn's version warning: versions are checked below

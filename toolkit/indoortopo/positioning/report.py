@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from . import TrainingResult, _io
+from .. import io
+from . import TrainingResult
 from ..errors import ArgumentError
 
 __all__ = ["report_html", "write_report", "figures"]
@@ -232,5 +233,5 @@ def report_html(result, *, title="Room classifier report"):
 def write_report(result, path, *, title="Room classifier report"):
     """Write :func:`report_html` to ``path`` (``.html``), atomically; returns the path."""
     _check(result)
-    _io.check_output(path, "html")
-    return _io.write_html(path, report_html(result, title=title))
+    p = io.check_output_path(path, "html")
+    return io.write_text(p, report_html(result, title=title), kind="html")
