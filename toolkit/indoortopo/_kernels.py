@@ -204,6 +204,22 @@ def kernel_basins(hp):
     return labels.reshape(rows, cols), kh, ks, kr
 
 
+@_pjit
+def _plateau_exits(hf, code, flat, off):
+    """For each flat pixel, the direction of a neighbour of equal height that has an ascent (255: none)."""
+    nflat = flat.shape[0]
+    seed = np.full(nflat, 255, dtype=np.uint8)
+    for j in nb.prange(nflat):
+        i = flat[j]
+        v = hf[i]
+        for k in range(8):
+            q = i + off[k]
+            if code[q] < FLAT and hf[q] == v:
+                seed[j] = k
+                break
+    return seed
+
+
 @_jit
 def _label_kernels(hp, code, labels, flat):
     """Resolve plateaus with exits (BFS from the exits) and label the rest as kernels."""
@@ -212,15 +228,7 @@ def _label_kernels(hp, code, labels, flat):
     off = _offsets(cols)
     nflat = flat.shape[0]
     queue = np.empty(nflat, dtype=np.int64)
-    seed = np.full(nflat, 255, dtype=np.uint8)
-    for j in range(nflat):
-        i = flat[j]
-        v = hf[i]
-        for k in range(8):
-            q = i + off[k]
-            if code[q] < FLAT and hf[q] == v:
-                seed[j] = k
-                break
+    seed = _plateau_exits(hf, code, flat, off)
     head = 0
     tail = 0
     for j in range(nflat):
@@ -594,7 +602,21 @@ def expand_tree(cparent, ctop, nk, offset):
 def accumulate_tree(level, parent, own, own_bbox, leaf, leaf_height, leaf_rep):
     """Subtree sums of areas, bounding boxes and the highest kernel, bottom-up."""
     n = level.shape[0]
-    order = np.argsort(-level.astype(np.int64), kind="mergesort")
+    # children are higher than their parents: visit nodes by level, highest
+    # first (a counting sort; levels are small integers)
+    top = 0
+    for i in range(n):
+        top = max(top, level[i])
+    first = np.zeros(top + 2, dtype=np.int64)
+    for i in range(n):
+        first[top - level[i] + 1] += 1
+    for v in range(top + 1):
+        first[v + 1] += first[v]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = top - level[i]
+        order[first[k]] = i
+        first[k] += 1
     area = own.copy()
     bbox = own_bbox.copy()
     peak = np.zeros(n, dtype=np.int32)
