@@ -213,13 +213,14 @@ def component_tree(pyramid):
     hist, hbox, npairs = _kernels.level_histogram(lab, hp, offset, numba.get_num_threads())
     a, b, lvl, p, q = _kernels.basin_boundaries(lab, hp, npairs)
     key = a.astype(np.int64) * (nk + 1) + b
-    order = np.argsort(key, kind="stable")
+    order = np.argsort(key)  # the order within one key does not matter below
     key_sorted = key[order]
     first = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]]) if key.size else np.empty(0, np.int64)
     passes = np.maximum.reduceat(lvl[order], first) if key.size else np.empty(0, np.int32)
     ea = a[order][first].astype(np.int64)
     eb = b[order][first].astype(np.int64)
-    by_pass = np.argsort(-passes.astype(np.int64), kind="stable")
+    # decreasing pass, ties in key order (a stable sort, as one integer key: faster)
+    by_pass = np.argsort(-passes.astype(np.int64) * max(passes.size, 1) + np.arange(passes.size))
     cparent, ctop = _kernels.kruskal(nk, kh.astype(np.int64), ea[by_pass], eb[by_pass],
                                      passes[by_pass].astype(np.int64))
     level, parent, start, count, lookup = _kernels.expand_tree(cparent, ctop, nk, offset)
