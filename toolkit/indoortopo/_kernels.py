@@ -146,27 +146,44 @@ def _ascent(hp):
     """
     rows, cols = hp.shape
     hf = hp.ravel()
-    off = _offsets(cols)
     code = np.empty(rows * cols, dtype=np.uint8)
     labels = np.empty(rows * cols, dtype=np.int32)
     nflat = np.zeros(rows, dtype=np.int64)
     for r in nb.prange(rows):
+        base = r * cols
+        labels[base:base + cols] = 0
+        if r == 0 or r == rows - 1:
+            code[base:base + cols] = BLOCKED
+            continue
+        code[base] = BLOCKED
+        code[base + cols - 1] = BLOCKED
         m = 0
-        for c in range(cols):
-            i = r * cols + c
-            labels[i] = 0
+        for c in range(1, cols - 1):
+            i = base + c
             v = hf[i]
+            # the neighbours in code order N, NE, E, SE, S, SW, W, NW
             if v == 0:
-                code[i] = BLOCKED
-                continue
-            arg = FLAT
-            for k in range(8):
-                if hf[i + off[k]] > v:
-                    arg = k
-                    break
-            code[i] = arg
-            if arg == FLAT:
+                k = BLOCKED
+            elif hf[i - cols] > v:
+                k = 0
+            elif hf[i - cols + 1] > v:
+                k = 1
+            elif hf[i + 1] > v:
+                k = 2
+            elif hf[i + cols + 1] > v:
+                k = 3
+            elif hf[i + cols] > v:
+                k = 4
+            elif hf[i + cols - 1] > v:
+                k = 5
+            elif hf[i - 1] > v:
+                k = 6
+            elif hf[i - cols - 1] > v:
+                k = 7
+            else:
+                k = FLAT
                 m += 1
+            code[i] = k
         nflat[r] = m
     start = np.zeros(rows + 1, dtype=np.int64)
     for r in range(rows):

@@ -58,6 +58,7 @@ class Pyramid:
     free: np.ndarray
     height: np.ndarray
     _padded: np.ndarray = field(repr=False)
+    _mask: np.ndarray = field(repr=False)  # the free mask padded with blocked pixels, uint8
 
     @cached_property
     def levels(self):
@@ -70,7 +71,7 @@ class Pyramid:
     @cached_property
     def degree(self):
         """ndarray of uint8, shape (rows, cols): free 8-neighbours of each free pixel."""
-        return _kernels.degree(_kernels.pad(self.free))
+        return _kernels.degree(self._mask)
 
     def layer(self, tau):
         """Boolean mask of layer ``tau`` (pixels with ``height > tau``)."""
@@ -156,9 +157,10 @@ def contraction_pyramid(free):
     (3, 3)
     """
     free = _validate.free_mask(free)
-    padded = _kernels.chessboard_height(_kernels.pad(free), numba.get_num_threads())
+    mask = _kernels.pad(free)
+    padded = _kernels.chessboard_height(mask, numba.get_num_threads())
     height = padded[1:-1, 1:-1]
-    return Pyramid(free=free, height=height, _padded=padded)
+    return Pyramid(free=free, height=height, _padded=padded, _mask=mask)
 
 
 def threshold_components(height, tau):

@@ -227,7 +227,7 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
     order = np.argsort(room, kind="stable")
     bounds = np.r_[0, np.cumsum(np.bincount(room)[1:])].tolist()
     members = [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-    doors = _doors(tree, lut, n, _kernels.pad(pyramid.free))
+    doors = _doors(tree, lut, n, pyramid._mask)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method)
 
