@@ -36,6 +36,16 @@ MIN_SIZE = 100
 # the methods' metric options (merge: specks_m2) use it.
 PIXEL_SIZE = 0.05
 METHOD_OPTIONS = {"merge": {"pixel_size": PIXEL_SIZE}}
+# Variants scored besides the methods: name -> (method, segment_rooms options).
+VARIANT_METHODS = {"merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True})}
+
+
+def _segment(free, name):
+    if name in VARIANT_METHODS:
+        method, options = VARIANT_METHODS[name]
+    else:
+        method, options = name, METHOD_OPTIONS.get(name, {})
+    return rooms.segment_rooms(free, method=method, **options)
 TARGETS = {"unfurnished": (0.97, 0.97, 0.90, 0.93), "furnished": (0.93, 0.95, 0.85, 0.88)}
 VARIANTS = (("unfurnished", ""), ("furnished", "_furnitures"))
 
@@ -65,7 +75,7 @@ def run(folder, methods):
             free = io.read_floorplan(plan).free
             for method in methods:
                 t0 = time.perf_counter()
-                seg = rooms.segment_rooms(free, method=method, **METHOD_OPTIONS.get(method, {}))
+                seg = _segment(free, method)
                 seconds = time.perf_counter() - t0
                 scores = evaluate(seg.labels, truth, min_size=MIN_SIZE)
                 row = {"map": name, "variant": variant, "method": method, "seconds": seconds}
@@ -82,13 +92,13 @@ def _num(x):
     return f"{x:d}" if isinstance(x, int) else f"{x:.1f}"
 
 
-HEADER = f"{'map':<20} {'variant':<12} {'method':<8} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} " \
+HEADER = f"{'map':<20} {'variant':<12} {'method':<14} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} " \
          f"{'segs':>5} {'rooms':>5} {'over':>4} {'under':>5} {'time s':>7}"
 
 
 def _line(label, variant, method, r):
     return (
-        f"{label:<20} {variant:<12} {method:<8} {_pct(r['recall']):>6} {_pct(r['precision']):>6} "
+        f"{label:<20} {variant:<12} {method:<14} {_pct(r['recall']):>6} {_pct(r['precision']):>6} "
         f"{_pct(r['mean_iou']):>6} {_pct(r['f1']):>6} {_num(r['n_segments']):>5} {_num(r['n_rooms']):>5} "
         f"{_num(r['over_segmented']):>4} {_num(r['under_segmented']):>5} {r['seconds']:>7.2f}"
     )
@@ -112,7 +122,7 @@ def summarise(results):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--method", action="append", choices=sorted(rooms.METHODS),
+    parser.add_argument("--method", action="append", choices=sorted(rooms.METHODS) + sorted(VARIANT_METHODS),
                         help="room method to score (repeatable; default: every method)")
     parser.add_argument("--json", metavar="OUT", help="also write per-map rows and means to this .json file")
     parser.add_argument("--data", metavar="DIR", default=str(DATA), help=f"map folder (default {DATA})")
@@ -123,7 +133,7 @@ def main(argv=None):
         return 0
     if args.json:
         io.check_output_path(args.json, "json")  # fail before the long run
-    methods = args.method or list(rooms.METHODS)
+    methods = args.method or list(rooms.METHODS) + list(VARIANT_METHODS)
     names = maps_in(folder)
     if not names:
         print(f"segmentation benchmark skipped: no X.png + X_gt_segmentation.png maps in {folder}")
@@ -133,7 +143,7 @@ def main(argv=None):
     warm = np.zeros((9, 9), dtype=bool)
     warm[1:8, 1:8] = True
     for method in methods:
-        rooms.segment_rooms(warm, method=method, **METHOD_OPTIONS.get(method, {}))
+        _segment(warm, method)
     results = run(folder, methods)
     print(HEADER)
     for r in results:
@@ -147,12 +157,12 @@ def main(argv=None):
     print(PUBLISHED)
     print()
     print("methods table (means over maps, %; target = the issue's; 'met' if all four are)")
-    print(f"{'variant':<12} {'method':<8} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} {'time s':>7}  target")
+    print(f"{'variant':<12} {'method':<14} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} {'time s':>7}  target")
     for m in sorted(means, key=lambda m: (m["variant"] != "unfurnished", m["method"])):
         goal = TARGETS[m["variant"]]
         got = (m["recall"], m["precision"], m["mean_iou"], m["f1"])
         ok = "met" if all(g >= t for g, t in zip(got, goal)) else "not met"
-        print(f"{m['variant']:<12} {m['method']:<8} " + " ".join(f"{_pct(v):>6}" for v in got)
+        print(f"{m['variant']:<12} {m['method']:<14} " + " ".join(f"{_pct(v):>6}" for v in got)
               + f" {m['seconds']:>7.2f}  " + "/".join(f"{100 * t:.0f}" for t in goal) + f" {ok}")
     if args.json:
         io.write_json(args.json, {"data": str(folder), "min_size": MIN_SIZE, "maps": results, "means": means})

@@ -66,6 +66,10 @@ def _parser():
     r.add_argument("--method", default="merge",
                    help="room method: merge (default; joins kernels that are not rooms of their own) "
                         "or paper (one room per kernel, as published)")
+    r.add_argument("--openings", action="store_true",
+                   help="also cut wide openings between wall ends into doors: open cubicles, rooms "
+                        "open along one side, doors as wide as the corridor (merge method; needs a "
+                        "plan in metres; about 2.5x slower)")
     _reading_options(r)
 
     y = sub.add_parser(
@@ -149,7 +153,7 @@ def _rooms(args, progress):
         io.check_output_path(args.tree, "graph")
     progress(0.0, f"reading {args.plan}")
     plan = _read(args)
-    result = rooms_job(plan, method=args.method, progress=progress)
+    result = rooms_job(plan, method=args.method, openings=args.openings, progress=progress)
     written = io.write_layers(args.output, result.layers)
     t, crs = plan.transform, plan.crs
     if "labels" in rasters:
@@ -213,7 +217,7 @@ def _demo(args, progress):
     ns = argparse.Namespace(
         plan=str(sample_path()), output=str(out / "rooms.gpkg"), labels=str(out / "room_labels.tif"),
         height=str(out / "height.tif"), degree=None, tree=str(out / "tree.json"), method="paper",
-        band=None, free_threshold=None, invert=False, pixel_size=None)
+        openings=False, band=None, free_threshold=None, invert=False, pixel_size=None)
     result = _rooms(ns, progress)
     rooms = result.layers["rooms"]
     print(f"sample: {result.plan!r}")

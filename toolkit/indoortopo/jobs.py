@@ -13,6 +13,7 @@ from functools import cached_property
 
 from . import vector
 from ._validate import Progress
+from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
 from .rooms import Rooms, segment_rooms
@@ -142,7 +143,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", progress=None):
+def rooms_job(plan, *, method="merge", openings=False, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -152,6 +153,10 @@ def rooms_job(plan, *, method="merge", progress=None):
         Room method, see :data:`indoortopo.rooms.METHODS`; the default
         ``"merge"`` gets the plan's metres per pixel (when its units are
         metres) so that it can treat furniture-sized blocked specks as floor.
+    openings : bool, default False
+        Also cut wide openings between wall ends into doors (open cubicles,
+        rooms open along one side); needs a plan in metres.  See
+        :func:`indoortopo.rooms.segment_rooms`.
     progress : callable, optional
         ``progress(fraction, message)``; return ``False`` to cancel.
 
@@ -171,6 +176,13 @@ def rooms_job(plan, *, method="merge", progress=None):
     True
     """
     _check_plan(plan)
+    if openings and plan.metres_per_pixel is None:
+        raise ArgumentError(
+            "openings needs a plan in metres: its CRS is not metric and no pixel size is known; "
+            "give the pixel size (--pixel-size METRES) or a plan in a projected CRS"
+        )
+    if openings and method != "merge":
+        raise ArgumentError(f"openings works with the merge method, not {method!r}")
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
@@ -179,6 +191,6 @@ def rooms_job(plan, *, method="merge", progress=None):
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if method == "merge" else {}
-    rooms = segment_rooms(pyr, tree=tree, method=method, **options)
+    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, **options)
     prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
     return RoomsResult(plan=plan, pyramid=pyr, tree=tree, rooms=rooms, _progress=prog)

@@ -7,7 +7,7 @@ else (labels, doors, adjacency) is shared by all methods.
 """
 
 import inspect
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -118,7 +118,7 @@ METHODS = {"paper": _paper, "merge": _methods.merge_kernels}
 """Room methods by name: ``f(pyramid, tree, **options) -> room index (0..) of every kernel``."""
 
 
-def segment_rooms(pyramid, *, tree=None, method="merge", **options):
+def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, **options):
     """Segment the free space into rooms and find the doors between them.
 
     Parameters
@@ -133,6 +133,14 @@ def segment_rooms(pyramid, *, tree=None, method="merge", **options):
         rooms of their own (slanted-wall staircases, corridor widenings,
         pockets beside furniture) join their neighbours, see
         :func:`indoortopo._methods.merge_kernels`.
+    openings : bool, default False
+        Also cut wide openings between wall ends (open cubicles, rooms open
+        along one side, doors as wide as the corridor) so that they become
+        doors; needs the method option ``pixel_size``.  The plan is
+        segmented with the openings narrowed by virtual wall pixels, which
+        then join a neighbouring room; door lines are measured on the plan
+        itself.  ``Rooms.kernels`` then refer to the tree of the cut plan.
+        See :mod:`indoortopo._openings` for the rules.
     **options
         Options of the method (``"merge"``: ``persistence``, ``saddle_low``,
         ``saddle_high``, ``pocket``, ``contact``, ``pixel_size``,
@@ -183,11 +191,41 @@ def segment_rooms(pyramid, *, tree=None, method="merge", **options):
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
+    if openings and "pixel_size" not in allowed:
+        raise _validate.ArgumentError(
+            f"openings=True needs a method with the pixel_size option (merge), not {method!r}"
+        )
+    if openings:
+        r = _with_openings(pyramid, method, options)
+        if r is not None:
+            return r
     room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
     return rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
 
 
-def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
+def _with_openings(pyramid, method, options):
+    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`); None if none."""
+    from . import _openings
+    from .clean import _pixel_size
+
+    if options.get("pixel_size") is None:
+        raise _validate.ArgumentError(
+            f"openings=True needs the pixel size in metres: pass pixel_size= (method {method!r}), "
+            "e.g. Floorplan.metres_per_pixel or the resolution of the scan"
+        )
+    cut, chords = _openings.cut_openings(pyramid.free, pixel_size=_pixel_size(options["pixel_size"]))
+    if chords.shape[0] == 0:
+        return None
+    pyr = contraction_pyramid(cut)
+    tree = component_tree(pyr)
+    room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
+    r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
+    labels = _openings.fill_from_neighbours(r.labels, pyramid.free)
+    area = np.bincount(labels.ravel(), minlength=r.count + 1)[1:].astype(np.int64)
+    return replace(r, labels=labels, area=area)
+
+
+def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
     """Build :class:`Rooms` from an assignment of kernels to rooms.
 
     Parameters
@@ -199,6 +237,9 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
         of every kernel.
     method : str
         Name recorded in the result.
+    door_mask : ndarray of uint8, shape (rows + 2, cols + 2), optional
+        Padded free mask on which door lines are measured (default: the
+        pyramid's own).
     """
     room_of_kernel = np.asarray(room_of_kernel)
     if room_of_kernel.shape != (tree.n_kernels,):
@@ -227,7 +268,7 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom"):
     order = np.argsort(room, kind="stable")
     bounds = np.r_[0, np.cumsum(np.bincount(room)[1:])].tolist()
     members = [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-    doors = _doors(tree, lut, n, pyramid._mask)
+    doors = _doors(tree, lut, n, pyramid._mask if door_mask is None else door_mask)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method)
 

@@ -1,0 +1,254 @@
+"""Wide openings between wall ends, cut so that the pyramid sees them as doors.
+
+The contraction pyramid finds a door where the free space narrows.  An
+opening as wide as the room behind it does not narrow anything: an open
+cubicle, or a room whose door is as wide as the corridor it opens onto.  A
+person draws the room's edge from one wall end to the other.  This module
+finds such *chords* and narrows them to a quarter of their width with
+virtual wall pixels, so that segmenting the cut plan gives the room its own
+kernel and the opening becomes a door (:func:`indoortopo.rooms.segment_rooms`
+with ``openings=True``).
+
+A chord is a run of free pixels along a row (or a column) whose two ends
+are walls.  It is cut when
+
+* its length is between ``min_width_m`` and ``max_width_m``;
+* both end pixels belong to walls (blocked components that touch the image
+  edge or cover at least ``wall_area_m2``; furniture is not a wall);
+* on one side (the *opening*), both walls end within ``reach_m``, and past
+  their ends the free space reaches at least ``reach_m`` beyond both ends of
+  the chord: the chord spans the gap between two wall ends;
+* on the other side, either a wall closes the space behind the chord at a
+  depth of at least ``depth`` times the chord's length (a cubicle or a room
+  open along one side), or the space widens past both ends within
+  ``reach_m`` (a wide door in a wall).  A chord across a corridor between
+  two facing door jambs fails this: behind it the corridor goes on.
+
+Of the chords that overlap within ``reach_m`` rows, only the shortest is
+kept (the one across the opening, not those slanting into the jambs).
+"""
+
+import numba as nb
+import numpy as np
+from scipy import ndimage
+
+__all__ = []
+
+_jit = nb.njit(cache=True, nogil=True)
+_pjit = nb.njit(cache=True, nogil=True, parallel=True)
+
+#: Defaults, measured on the IPA maps (benchmarks/segmentation.py).
+MIN_WIDTH_M = 0.6
+MAX_WIDTH_M = 3.0
+REACH_M = 0.4
+WALL_AREA_M2 = 1.0
+DEPTH = 0.9
+GAP = 0.25  # the cut leaves this share of the chord open, in its middle
+
+
+@_jit
+def _all(free, y, a, b):
+    """All of free[y, a:b] (clipped to the row) is free; an empty range is not."""
+    a = max(a, 0)
+    b = min(b, free.shape[1])
+    if a >= b:
+        return False
+    for x in range(a, b):
+        if not free[y, x]:
+            return False
+    return True
+
+
+@_jit
+def _share(free, y, a, b):
+    n = 0
+    for x in range(a, b):
+        n += free[y, x]
+    return n / max(b - a, 1)
+
+
+@_jit
+def _accept(free, y, x1, x2, reach, depth):
+    """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
+    rows = free.shape[0]
+    n = x2 - x1 + 1
+    for side in (-1, 1):
+        ok = True
+        for jx in (x1 - 1, x2 + 1):
+            ends = False
+            for k in range(1, reach + 1):
+                yy = y + side * k
+                if 0 <= yy < rows and free[yy, jx]:
+                    ends = True
+                    break
+            if not ends:
+                ok = False
+                break
+        if not ok:
+            continue
+        yy = y + side * (reach + 1)
+        if not (0 <= yy < rows):
+            continue
+        if not (_all(free, yy, x1 - reach, x1) and _all(free, yy, x2 + 1, x2 + 1 + reach)
+                and _share(free, yy, x1, x2 + 1) > 0.9):
+            continue
+        for d in range(1, 4 * n):
+            y2 = y - side * d
+            if not (0 <= y2 < rows):
+                break
+            if _share(free, y2, x1, x2 + 1) < 0.3:
+                if d > depth * n:
+                    return True
+                break
+            if _all(free, y2, x1 - reach, x1) and _all(free, y2, x2 + 1, x2 + 1 + reach):
+                if d <= reach:
+                    return True
+                break
+    return False
+
+
+@_pjit
+def _row_chords(free, wall, lmin, lmax, reach, depth):
+    """Accepted chords along the rows: (k, 3) int64 of row, first and last column."""
+    rows, cols = free.shape
+    kmax = cols // max(lmin, 1) + 1
+    found = np.zeros((rows, kmax, 2), dtype=np.int64)
+    count = np.zeros(rows, dtype=np.int64)
+    for y in nb.prange(rows):
+        x = 0
+        while x < cols:
+            if not free[y, x]:
+                x += 1
+                continue
+            x1 = x
+            while x < cols and free[y, x]:
+                x += 1
+            x2 = x - 1
+            n = x2 - x1 + 1
+            if n < lmin or n > lmax or x1 == 0 or x2 == cols - 1:
+                continue
+            if not (wall[y, x1 - 1] and wall[y, x2 + 1]):
+                continue
+            if _accept(free, y, x1, x2, reach, depth) and count[y] < kmax:
+                found[y, count[y], 0] = x1
+                found[y, count[y], 1] = x2
+                count[y] += 1
+    total = 0
+    for y in range(rows):
+        total += count[y]
+    out = np.empty((total, 3), dtype=np.int64)
+    j = 0
+    for y in range(rows):
+        for k in range(count[y]):
+            out[j, 0] = y
+            out[j, 1] = found[y, k, 0]
+            out[j, 2] = found[y, k, 1]
+            j += 1
+    return out
+
+
+@_jit
+def _shortest(chords, reach):
+    """Keep the chords with no shorter overlapping chord within ``reach`` rows (ties: the first)."""
+    n = chords.shape[0]
+    keep = np.ones(n, dtype=np.bool_)
+    # chords are sorted by row: look at the window of rows y - reach .. y + reach
+    lo = 0
+    for i in range(n):
+        y, a1, a2 = chords[i, 0], chords[i, 1], chords[i, 2]
+        while chords[lo, 0] < y - reach:
+            lo += 1
+        j = lo
+        while j < n and chords[j, 0] <= y + reach:
+            if j != i and chords[j, 2] >= a1 and chords[j, 1] <= a2:
+                lj = chords[j, 2] - chords[j, 1]
+                li = a2 - a1
+                if lj < li or (lj == li and j < i):
+                    keep[i] = False
+                    break
+            j += 1
+    return chords[keep]
+
+
+def _walls(free, min_pixels):
+    """Blocked pixels of components that touch the image edge or have at least ``min_pixels`` pixels."""
+    lab, n = ndimage.label(~free, structure=np.ones((3, 3), dtype=bool))
+    big = np.bincount(lab.ravel(), minlength=n + 1) >= min_pixels
+    big[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = True
+    big[0] = False
+    return big[lab]
+
+
+def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH_M,
+                 reach_m=REACH_M, wall_area_m2=WALL_AREA_M2, depth=DEPTH):
+    """The free mask with every wide opening narrowed to a quarter of its width.
+
+    Parameters
+    ----------
+    free : ndarray of bool, shape (rows, cols)
+    pixel_size : float
+        Side of a pixel in metres.
+
+    Returns
+    -------
+    cut : ndarray of bool, shape (rows, cols)
+        ``free`` with the virtual wall pixels blocked.
+    chords : ndarray of int64, shape (k, 4)
+        The cut chords: ``vertical`` (0 along a row, 1 along a column),
+        line index, first and last pixel along the line.
+    """
+    lmin = max(2, int(round(min_width_m / pixel_size)))
+    lmax = max(lmin, int(round(max_width_m / pixel_size)))
+    reach = max(1, int(round(reach_m / pixel_size)))
+    wall = _walls(free, max(1, int(round(wall_area_m2 / pixel_size ** 2))))
+    parts = []
+    for vertical, (f, w) in enumerate(((free, wall), (np.ascontiguousarray(free.T), np.ascontiguousarray(wall.T)))):
+        ch = _row_chords(f, w, lmin, lmax, reach, depth)
+        if ch.shape[0]:
+            ch = _shortest(ch, reach)
+        parts.append(np.c_[np.full(ch.shape[0], vertical), ch])
+    chords = np.concatenate(parts).astype(np.int64) if parts else np.empty((0, 4), np.int64)
+    cut = free.copy()
+    for vertical, line, a, b in chords.tolist():
+        gap = max(1, int((b - a + 1) * GAP))
+        mid = (a + b) // 2
+        idx = np.arange(a, b + 1)
+        idx = idx[np.abs(idx - mid) > gap // 2]
+        if vertical:
+            cut[idx, line] = False
+        else:
+            cut[line, idx] = False
+    return cut, chords
+
+
+@_jit
+def fill_from_neighbours(labels, free):
+    """Give free pixels without a label (the virtual walls) the label of a labelled 8-neighbour."""
+    rows, cols = labels.shape
+    out = labels.copy()
+    todo = True
+    while todo:
+        todo = False
+        changed = False
+        for r in range(rows):
+            for c in range(cols):
+                if not free[r, c] or out[r, c] != 0:
+                    continue
+                best = 0
+                for dr in (-1, 0, 1):
+                    for dc in (-1, 0, 1):
+                        rr = r + dr
+                        cc = c + dc
+                        if 0 <= rr < rows and 0 <= cc < cols and out[rr, cc] != 0 and free[rr, cc]:
+                            best = out[rr, cc]
+                            break
+                    if best:
+                        break
+                if best:
+                    out[r, c] = best
+                    changed = True
+                else:
+                    todo = True
+        if not changed:
+            break
+    return out
