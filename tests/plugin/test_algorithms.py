@@ -245,3 +245,47 @@ def test_non_file_layers_are_read_through_raster_blocks(plugin, office_tif, expe
     assert plan.transform.almost_equals(expected["plan"].transform)
     assert adapter.qgis_crs(plan, layer).authid() == CRS
     assert plan.source == "QGIS layer office"
+
+
+def _cubicles_tif(path, pixel):
+    """A corridor above four open cubicles (as in tests/toolkit/test_openings.py)."""
+    from conftest import _transform
+    from indoortopo import io as tio
+
+    free = np.zeros((90, 262), dtype=bool)
+    free[1:41, 1:260] = True
+    free[41:81, 30:200] = True
+    for c in range(30, 200, 42):
+        free[41:81, c:c + 2] = False
+    tio.write_raster(path, free.astype(np.uint8) * 255, transform=_transform(pixel), crs=CRS)
+    return path
+
+
+def test_rooms_with_openings_match_toolkit(plugin, tmp_path):
+    from indoortopo import io as tio
+    from indoortopo.jobs import rooms_job
+
+    tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
+    res = processing.run("indoortopo:rooms", {
+        "INPUT": str(tif), "OPENINGS": True, "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
+        "ADJACENCY": "TEMPORARY_OUTPUT"})
+    plain = processing.run("indoortopo:rooms", {
+        "INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
+        "ADJACENCY": "TEMPORARY_OUTPUT"})
+    direct = rooms_job(tio.read_floorplan(tif), openings=True)
+    assert res["ROOM_COUNT"] == direct.rooms.count == 5 > plain["ROOM_COUNT"]
+    assert res["DOOR_COUNT"] == direct.rooms.doors.count
+    area = sum(f.geometry().area() for f in res["ROOMS"].getFeatures())
+    assert area == pytest.approx(direct.plan.free_area, rel=1e-9)
+    widths = sorted(f["width"] for f in res["DOORS"].getFeatures())
+    np.testing.assert_allclose(widths, np.sort(direct.layers["doors"]["width"]))
+
+
+def test_rooms_with_openings_and_the_paper_method_is_refused(plugin, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
+    with pytest.raises(QgsProcessingException, match="openings works with the merge method"):
+        processing.run("indoortopo:rooms", {
+            "INPUT": str(tif), "OPENINGS": True, "METHOD": 1, "ROOMS": "TEMPORARY_OUTPUT",
+            "DOORS": "TEMPORARY_OUTPUT", "ADJACENCY": "TEMPORARY_OUTPUT"})

@@ -3,6 +3,7 @@
 from qgis.core import (
     QgsProcessing,
     QgsProcessingOutputNumber,
+    QgsProcessingParameterBoolean,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterRasterDestination,
@@ -20,6 +21,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
     ADJACENCY = "ADJACENCY"
     LABELS = "LABELS"
     METHOD = "METHOD"
+    OPENINGS = "OPENINGS"
     ROOM_COUNT = "ROOM_COUNT"
     DOOR_COUNT = "DOOR_COUNT"
 
@@ -34,6 +36,10 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "room_b, width (map units), clearance. <b>Adjacency</b>: the room graph, one line per "
         "door from room A through the door to room B. <b>Labels</b> (optional): a GeoTIFF "
         "with the room id of every walkable pixel (0 = blocked).</p>"
+        "<p><b>Cut wide openings</b>: also turn openings as wide as the room behind them "
+        "(open cubicles, rooms open along one side, doors as wide as the corridor) into doors, "
+        "from wall end to wall end. Needs a plan in metres (a projected CRS or Pixel size) "
+        "and the merge method; takes about 2.5 times as long.</p>"
     )
 
     #: Room methods offered (indoortopo.rooms.METHODS), the default first.
@@ -44,6 +50,9 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             self.METHOD, "Room method (merge: joins kernels that are not rooms of their own; "
             "paper: one room per kernel, as published)", options=list(self.METHODS),
             defaultValue=0))
+        self.addParameter(QgsProcessingParameterBoolean(
+            self.OPENINGS, "Cut wide openings between wall ends into doors (merge method, plan in metres)",
+            defaultValue=False))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -59,7 +68,8 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         from indoortopo.jobs import rooms_job
 
         method = self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
-        result = rooms_job(plan, method=method, progress=progress)
+        openings = self.parameterAsBoolean(parameters, self.OPENINGS, context)
+        result = rooms_job(plan, method=method, openings=openings, progress=progress)
         result.layers  # noqa: B018 - vectorise inside the job's progress/cancel window
         return result
 
