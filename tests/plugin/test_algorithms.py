@@ -252,10 +252,10 @@ def _cubicles_tif(path, pixel):
     from conftest import _transform
     from indoortopo import io as tio
 
-    free = np.zeros((90, 262), dtype=bool)
-    free[1:41, 1:260] = True
-    free[41:81, 30:200] = True
-    for c in range(30, 200, 42):
+    free = np.zeros((90, 302), dtype=bool)
+    free[1:41, 1:300] = True
+    free[41:81, 60:230] = True
+    for c in range(60, 230, 42):
         free[41:81, c:c + 2] = False
     tio.write_raster(path, free.astype(np.uint8) * 255, transform=_transform(pixel), crs=CRS)
     return path

@@ -16,15 +16,15 @@ def cubicles():
     cubicle opens onto the corridor along its whole width, so the free space
     does not narrow between them.
     """
-    free = np.zeros((90, 262), dtype=bool)
-    free[1:41, 1:260] = True
-    free[41:81, 30:200] = True
-    for c in range(30, 200, 42):
+    free = np.zeros((90, 302), dtype=bool)
+    free[1:41, 1:300] = True
+    free[41:81, 60:230] = True
+    for c in range(60, 230, 42):
         free[41:81, c:c + 2] = False
     return free
 
 
-INTERIORS = [(slice(41, 81), slice(c + 2, c + 42)) for c in range(30, 198, 42)]
+INTERIORS = [(slice(41, 81), slice(c + 2, c + 42)) for c in range(60, 228, 42)]
 
 
 def test_open_cubicles_become_rooms_with_doors():
@@ -40,7 +40,7 @@ def test_open_cubicles_become_rooms_with_doors():
         values, counts = np.unique(lab, return_counts=True)
         assert counts.max() >= 0.95 * lab.size
         owners.append(values[counts.argmax()])
-    corridor = np.unique(cut.labels[1:41, 1:260], return_counts=True)
+    corridor = np.unique(cut.labels[1:41, 1:300], return_counts=True)
     corridor_room = corridor[0][corridor[1].argmax()]
     assert len(set(owners) | {corridor_room}) == 5
     # every free pixel has a room, and the areas add up to the free area

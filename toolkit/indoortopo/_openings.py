@@ -16,8 +16,10 @@ are walls.  It is cut when
 * both end pixels belong to walls (blocked components that touch the image
   edge or cover at least ``wall_area_m2``; furniture is not a wall);
 * on one side (the *opening*), both walls end within ``reach_m``, and past
-  their ends the free space reaches at least ``reach_m`` beyond both ends of
-  the chord: the chord spans the gap between two wall ends;
+  their ends the free space reaches beyond both ends of the chord by at
+  least the chord's length (and ``reach_m``): the chord spans the gap
+  between two wall ends that open onto a space at least as wide (a doorway
+  across a corridor does not);
 * on the other side, either a wall closes the space behind the chord at a
   depth of at least ``depth`` times the chord's length (a cubicle or a room
   open along one side), or the space widens past both ends within
@@ -43,6 +45,7 @@ MAX_WIDTH_M = 3.0
 REACH_M = 0.4
 WALL_AREA_M2 = 1.0
 DEPTH = 0.9
+BEYOND = 1.0  # past the wall ends the space in front reaches this many chord lengths
 GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 
 
@@ -68,7 +71,7 @@ def _share(free, y, a, b):
 
 
 @_jit
-def _accept(free, y, x1, x2, reach, depth):
+def _accept(free, y, x1, x2, reach, depth, beyond):
     """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
     rows = free.shape[0]
     n = x2 - x1 + 1
@@ -89,7 +92,8 @@ def _accept(free, y, x1, x2, reach, depth):
         yy = y + side * (reach + 1)
         if not (0 <= yy < rows):
             continue
-        if not (_all(free, yy, x1 - reach, x1) and _all(free, yy, x2 + 1, x2 + 1 + reach)
+        far = max(reach, int(beyond * n))
+        if not (_all(free, yy, x1 - far, x1) and _all(free, yy, x2 + 1, x2 + 1 + far)
                 and _share(free, yy, x1, x2 + 1) > 0.9):
             continue
         for d in range(1, 4 * n):
@@ -108,7 +112,7 @@ def _accept(free, y, x1, x2, reach, depth):
 
 
 @_pjit
-def _row_chords(free, wall, lmin, lmax, reach, depth):
+def _row_chords(free, wall, lmin, lmax, reach, depth, beyond):
     """Accepted chords along the rows: (k, 3) int64 of row, first and last column."""
     rows, cols = free.shape
     kmax = cols // max(lmin, 1) + 1
@@ -129,7 +133,7 @@ def _row_chords(free, wall, lmin, lmax, reach, depth):
                 continue
             if not (wall[y, x1 - 1] and wall[y, x2 + 1]):
                 continue
-            if _accept(free, y, x1, x2, reach, depth) and count[y] < kmax:
+            if _accept(free, y, x1, x2, reach, depth, beyond) and count[y] < kmax:
                 found[y, count[y], 0] = x1
                 found[y, count[y], 1] = x2
                 count[y] += 1
@@ -203,7 +207,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     wall = _walls(free, max(1, int(round(wall_area_m2 / pixel_size ** 2))))
     parts = []
     for vertical, (f, w) in enumerate(((free, wall), (np.ascontiguousarray(free.T), np.ascontiguousarray(wall.T)))):
-        ch = _row_chords(f, w, lmin, lmax, reach, depth)
+        ch = _row_chords(f, w, lmin, lmax, reach, depth, BEYOND)
         if ch.shape[0]:
             ch = _shortest(ch, reach)
         parts.append(np.c_[np.full(ch.shape[0], vertical), ch])
