@@ -17,9 +17,9 @@ are walls.  It is cut when
   edge or cover at least ``wall_area_m2``; furniture is not a wall);
 * on one side (the *opening*), both walls end within ``reach_m``, and past
   their ends the free space reaches beyond both ends of the chord by at
-  least the chord's length (and ``reach_m``): the chord spans the gap
-  between two wall ends that open onto a space at least as wide (a doorway
-  across a corridor does not);
+  least the chord's length (and ``reach_m``), over a depth of a quarter of
+  the chord's length: the chord spans the gap between two wall ends that
+  open onto a space at least as wide (a doorway across a corridor does not);
 * on the other side, either a wall closes the space behind the chord at a
   depth of at least ``depth`` times the chord's length (a cubicle or a room
   open along one side), or the space widens past both ends within
@@ -45,6 +45,7 @@ MAX_WIDTH_M = 3.0
 REACH_M = 0.4
 WALL_AREA_M2 = 1.0
 DEPTH = 0.9
+FRONT = 0.25  # ... over a depth of this many chord lengths in front of the wall ends
 BEYOND = 1.0  # past the wall ends the space in front reaches this many chord lengths
 GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 
@@ -71,7 +72,7 @@ def _share(free, y, a, b):
 
 
 @_jit
-def _accept(free, y, x1, x2, reach, depth, beyond):
+def _accept(free, y, x1, x2, reach, depth, beyond, front):
     """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
     rows = free.shape[0]
     n = x2 - x1 + 1
@@ -89,12 +90,15 @@ def _accept(free, y, x1, x2, reach, depth, beyond):
                 break
         if not ok:
             continue
-        yy = y + side * (reach + 1)
-        if not (0 <= yy < rows):
-            continue
         far = max(reach, int(beyond * n))
-        if not (_all(free, yy, x1 - far, x1) and _all(free, yy, x2 + 1, x2 + 1 + far)
-                and _share(free, yy, x1, x2 + 1) > 0.9):
+        wide = True
+        for k in range(reach + 1, reach + 1 + max(1, int(front * n))):
+            yy = y + side * k
+            if not (0 <= yy < rows and _all(free, yy, x1 - far, x1) and _all(free, yy, x2 + 1, x2 + 1 + far)
+                    and _share(free, yy, x1, x2 + 1) > 0.9):
+                wide = False
+                break
+        if not wide:
             continue
         for d in range(1, 4 * n):
             y2 = y - side * d
@@ -112,7 +116,7 @@ def _accept(free, y, x1, x2, reach, depth, beyond):
 
 
 @_pjit
-def _row_chords(free, wall, lmin, lmax, reach, depth, beyond):
+def _row_chords(free, wall, lmin, lmax, reach, depth, beyond, front):
     """Accepted chords along the rows: (k, 3) int64 of row, first and last column."""
     rows, cols = free.shape
     kmax = cols // max(lmin, 1) + 1
@@ -133,7 +137,7 @@ def _row_chords(free, wall, lmin, lmax, reach, depth, beyond):
                 continue
             if not (wall[y, x1 - 1] and wall[y, x2 + 1]):
                 continue
-            if _accept(free, y, x1, x2, reach, depth, beyond) and count[y] < kmax:
+            if _accept(free, y, x1, x2, reach, depth, beyond, front) and count[y] < kmax:
                 found[y, count[y], 0] = x1
                 found[y, count[y], 1] = x2
                 count[y] += 1
@@ -207,7 +211,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     wall = _walls(free, max(1, int(round(wall_area_m2 / pixel_size ** 2))))
     parts = []
     for vertical, (f, w) in enumerate(((free, wall), (np.ascontiguousarray(free.T), np.ascontiguousarray(wall.T)))):
-        ch = _row_chords(f, w, lmin, lmax, reach, depth, BEYOND)
+        ch = _row_chords(f, w, lmin, lmax, reach, depth, BEYOND, FRONT)
         if ch.shape[0]:
             ch = _shortest(ch, reach)
         parts.append(np.c_[np.full(ch.shape[0], vertical), ch])
