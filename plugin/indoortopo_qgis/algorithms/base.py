@@ -56,6 +56,16 @@ class IndoorTopoBase(QgsProcessingAlgorithm):
     def createInstance(self):  # noqa: N802
         return type(self)()
 
+    def initOutputs(self):  # noqa: N802
+        """Add the algorithm's own parameters and outputs (after the shared ones)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _optional(parameters, key):
+        """The parameter's value, or None when it is missing or left empty ("" or [])."""
+        value = parameters.get(key)
+        return None if value is None or value == "" or value == [] else value
+
     def writeSink(self, key, gdf, wkb_type, crs, parameters, context, feedback, style=None):  # noqa: N802
         """Create the feature sink ``key`` and fill it with ``gdf``; returns (dest_id, count)."""
         from .. import adapter
@@ -109,14 +119,6 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
             self.PIXEL_SIZE, "Pixel size in map units (only for rasters without georeferencing)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
         self.initOutputs()
-
-    def initOutputs(self):  # noqa: N802
-        raise NotImplementedError
-
-    @staticmethod
-    def _optional(parameters, key):
-        value = parameters.get(key)
-        return None if value is None or value == "" else value
 
     def readPlan(self, parameters, context, feedback):  # noqa: N802
         """Parse the floorplan parameters and read the layer as a Floorplan."""

@@ -76,14 +76,6 @@ class BuildingAlgorithm(IndoorTopoBase):
             QgsProcessingParameterNumber.Double, 3.0, minValue=0.0))
         self.initOutputs()
 
-    def initOutputs(self):  # noqa: N802
-        raise NotImplementedError
-
-    @staticmethod
-    def _optional(parameters, key):
-        value = parameters.get(key)
-        return None if value is None or value == "" or value == [] else value
-
     def readBuilding(self, parameters, context, feedback):  # noqa: N802
         from indoortopo import building as tb
 

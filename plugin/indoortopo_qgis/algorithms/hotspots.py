@@ -141,15 +141,7 @@ class StatsAlgorithm(IndoorTopoBase):
             QgsProcessingParameterNumber.Double, 0.05, minValue=1e-6, maxValue=0.5))
         self.initOutputs()
 
-    def initOutputs(self):  # noqa: N802
-        raise NotImplementedError
-
     # ------------------------------------------------------------ parsing
-
-    @staticmethod
-    def _optional(parameters, key):
-        value = parameters.get(key)
-        return None if value is None or value == "" else value
 
     def _field(self, parameters, key, context):
         if self._optional(parameters, key) is None:
