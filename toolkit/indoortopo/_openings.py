@@ -32,7 +32,8 @@ kept (the one across the opening, not those slanting into the jambs).
 
 import numba as nb
 import numpy as np
-from scipy import ndimage
+
+from .clean import _small_components
 
 __all__ = []
 
@@ -180,11 +181,8 @@ def _shortest(chords, reach):
 
 def _walls(free, min_pixels):
     """Blocked pixels of components that touch the image edge or have at least ``min_pixels`` pixels."""
-    lab, n = ndimage.label(~free, structure=np.ones((3, 3), dtype=bool))
-    big = np.bincount(lab.ravel(), minlength=n + 1) >= min_pixels
-    big[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = True
-    big[0] = False
-    return big[lab]
+    blocked = ~free
+    return blocked & ~_small_components(blocked, min_pixels - 1, keep_edge=True)
 
 
 def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH_M,
