@@ -16,7 +16,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, segment_rooms
+from .rooms import Rooms, _check_openings, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -181,8 +181,8 @@ def rooms_job(plan, *, method="merge", openings=False, progress=None):
             "openings needs a plan in metres: its CRS is not metric and no pixel size is known; "
             "give the pixel size (--pixel-size METRES) or a plan in a projected CRS"
         )
-    if openings and method != "merge":
-        raise ArgumentError(f"openings works with the merge method, not {method!r}")
+    if openings:
+        _check_openings(method)  # before the work, not after the tree
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)

@@ -179,28 +179,40 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, **optio
     """
     if not isinstance(pyramid, Pyramid):
         pyramid = contraction_pyramid(pyramid)
-    if tree is None:
-        tree = component_tree(pyramid)
-    elif not isinstance(tree, ComponentTree) or tree.basins.shape != pyramid.shape:
+    if tree is not None and (not isinstance(tree, ComponentTree) or tree.basins.shape != pyramid.shape):
         raise TypeError("tree must be the ComponentTree of this pyramid (same shape)")
-    _validate.choice(method, tuple(METHODS), "method")
-    allowed = list(inspect.signature(METHODS[method]).parameters)[2:]
+    allowed = _method_options(method)
     unknown = sorted(set(options) - set(allowed))
     if unknown:
         raise _validate.ArgumentError(
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
-    if openings and "pixel_size" not in allowed:
-        raise _validate.ArgumentError(
-            f"openings=True needs a method with the pixel_size option (merge), not {method!r}"
-        )
     if openings:
+        _check_openings(method)
         r = _with_openings(pyramid, method, options)
         if r is not None:
             return r
+    if tree is None:  # not before the openings: they segment a cut plan with its own tree
+        tree = component_tree(pyramid)
     room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
     return rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
+
+
+def _method_options(method):
+    """Names of the options of a room method (after ``pyramid, tree``)."""
+    _validate.choice(method, tuple(METHODS), "method")
+    return list(inspect.signature(METHODS[method]).parameters)[2:]
+
+
+def _check_openings(method):
+    """Raise ArgumentError unless ``openings=True`` works with ``method`` (it needs ``pixel_size``)."""
+    if "pixel_size" not in _method_options(method):
+        able = [m for m in METHODS if "pixel_size" in _method_options(m)]
+        raise _validate.ArgumentError(
+            f"openings works with the {' or '.join(able)} method, not {method!r}: "
+            "it needs a method with the pixel_size option"
+        )
 
 
 def _with_openings(pyramid, method, options):
