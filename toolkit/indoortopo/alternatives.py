@@ -69,7 +69,7 @@ from . import _routing_kernels as _rk
 from . import _validate
 from .errors import ArgumentError
 from .io import Floorplan
-from .routing import Route, Router, _frame
+from .routing import Route, Router, _frame, _job_router
 
 __all__ = ["METHODS", "DISTINCT", "Alternative", "Alternatives", "AlternativesResult",
            "alternatives", "alternatives_job", "alternatives_layer", "parse_distinct"]
@@ -889,12 +889,8 @@ def alternatives_job(plan, start, goal, *, k=3, weighting="height", blend=0.5,
     -------
     AlternativesResult
     """
-    if not isinstance(plan, Floorplan):
-        raise TypeError(f"plan must be an indoortopo.io.Floorplan, got {type(plan).__name__}")
-    prog = _validate.Progress(progress)
-    prog(0.0, "computing heights")
-    router = Router(plan, weighting=weighting, blend=blend, corner_cutting=corner_cutting,
-                    snap_tolerance=snap_tolerance)
+    router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
     prog(0.2, "segmenting rooms and doors")
     router.rooms  # noqa: B018
     alts = alternatives(router, start, goal, k=k, progress=prog.sub(0.4, 0.95), **options)

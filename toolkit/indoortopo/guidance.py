@@ -66,7 +66,7 @@ from shapely.geometry import LineString
 from . import _validate
 from .errors import ArgumentError, OutputPathError
 from .io import Floorplan, atomic_output, check_output_path
-from .routing import Route, Router, route_layer
+from .routing import Route, Router, _job_router, route_layer
 from .vector import local_crs
 
 __all__ = ["Instruction", "Guidance", "GuidanceResult", "KINDS", "DIRECTIONS", "guide",
@@ -762,12 +762,8 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     >>> print(r.guidance.text, end="")
     1. Go to the destination (4.5 m through 1 door); you have arrived.
     """
-    if not isinstance(plan, Floorplan):
-        raise TypeError(f"plan must be an indoortopo.io.Floorplan, got {type(plan).__name__}")
-    prog = _validate.Progress(progress)
-    prog(0.0, "computing heights")
-    router = Router(plan, weighting=weighting, blend=blend, corner_cutting=corner_cutting,
-                    snap_tolerance=snap_tolerance)
+    router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
     prog(0.3, "searching the route")
     route = router.route(start, goal, via=via)
     prog(0.5, "segmenting rooms and doors")

@@ -876,6 +876,15 @@ class RouteResult:
         return profile_table(self.profile, self.route, transform=self.plan.transform)
 
 
+def _job_router(plan, progress, **router_options):
+    """The ``Router`` and the ``Progress`` of a job on ``plan`` (the start of every routing job)."""
+    if not isinstance(plan, Floorplan):
+        raise TypeError(f"plan must be an indoortopo.io.Floorplan, got {type(plan).__name__}")
+    prog = _validate.Progress(progress)
+    prog(0.0, "computing heights")
+    return Router(plan, **router_options), prog
+
+
 def route_job(plan, start, goal, *, via=(), weighting="height", blend=0.5, corner_cutting=False,
               snap_tolerance=None, segments=True, profile=True, theta=None, tau=None,
               progress=None):
@@ -913,12 +922,8 @@ def route_job(plan, start, goal, *, via=(), weighting="height", blend=0.5, corne
     >>> round(r.route.length, 3), list(r.segments.kind), sorted(r.layers)
     (4.5, ['room', 'door', 'room'], ['route', 'segments'])
     """
-    if not isinstance(plan, Floorplan):
-        raise TypeError(f"plan must be an indoortopo.io.Floorplan, got {type(plan).__name__}")
-    prog = _validate.Progress(progress)
-    prog(0.0, "computing heights")
-    router = Router(plan, weighting=weighting, blend=blend, corner_cutting=corner_cutting,
-                    snap_tolerance=snap_tolerance)
+    router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
     if theta is not None:
         theta = _validate.level(theta, "theta")
     if tau is not None:
