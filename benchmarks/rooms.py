@@ -2,8 +2,10 @@
 
 Prints ratios measured in this run (targets from the foundation issue):
 
-1. in memory, a 4000 x 4000 synthetic office floor: heights, component
-   tree, rooms, doors and adjacency within 1x one
+1. in memory, a 4000 x 4000 synthetic office floor of 0.05 m pixels:
+   :func:`indoortopo.jobs.rooms_job` with its defaults, as ``indoortopo
+   rooms`` runs it (heights, component tree, the merge method with its
+   speck check, rooms, doors and adjacency) within 1x one
    ``scipy.ndimage.distance_transform_cdt``; vectorising reported apart;
    peak memory of the job under 40 bytes per pixel;
 2. end to end, ``indoortopo rooms PLAN.tif -o OUT.gpkg`` as a process within
@@ -32,11 +34,13 @@ sys.path.insert(0, str(ROOT / "toolkit"))
 
 from indoortopo import io, synthetic  # noqa: E402
 from indoortopo.pyramid import contraction_pyramid  # noqa: E402
+from indoortopo.jobs import rooms_job  # noqa: E402
 from indoortopo.rooms import segment_rooms  # noqa: E402
 from indoortopo.tree import component_tree  # noqa: E402
 from indoortopo.vector import room_layers  # noqa: E402
 
 IPA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"
+PIXEL_SIZE = 0.05  # of the synthetic plan and of the ipa maps
 
 
 def best(fn, repeat):
@@ -49,9 +53,9 @@ def best(fn, repeat):
 
 
 def job(free):
-    p = contraction_pyramid(free)
-    tree = component_tree(p)
-    return p, tree, segment_rooms(p, tree=tree)
+    """The rooms job as ``indoortopo rooms`` runs it on a plan of 0.05 m pixels (vectorising apart)."""
+    r = rooms_job(io.floorplan_from_array(free, pixel_size=PIXEL_SIZE))
+    return r.pyramid, r.tree, r.rooms
 
 
 def cdt(free):
@@ -61,13 +65,11 @@ def cdt(free):
 _MEMORY_CHILD = """
 import sys, numpy as np
 sys.path.insert(0, {toolkit!r})
-from indoortopo import synthetic
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.rooms import segment_rooms
-from indoortopo.tree import component_tree
-free = synthetic.office_floor(({n}, {n}), seed=1).free
-small = synthetic.office_floor((300, 300), seed=1).free
-segment_rooms(small)
+from indoortopo import io, synthetic
+from indoortopo.jobs import rooms_job
+free = io.floorplan_from_array(synthetic.office_floor(({n}, {n}), seed=1).free, pixel_size=0.05)
+small = io.floorplan_from_array(synthetic.office_floor((300, 300), seed=1).free, pixel_size=0.05)
+rooms_job(small)
 import gc; gc.collect()
 def status(key):
     with open('/proc/self/status') as fh:
@@ -79,7 +81,7 @@ def status(key):
 with open('/proc/self/clear_refs', 'w') as fh:
     fh.write('5')
 base = status('VmRSS')
-p = contraction_pyramid(free); tree = component_tree(p); rooms = segment_rooms(p, tree=tree)
+result = rooms_job(free)
 print(base, status('VmHWM'))
 """
 
@@ -116,7 +118,7 @@ def end_to_end(free, tmp):
 def ipa_maps(repeat):
     maps = sorted(p for p in IPA.glob("*.png") if not p.stem.endswith(("_furnitures", "_gt_segmentation")))
     plans = [io.read_floorplan(p).free for p in maps]
-    total, _ = best(lambda: [job(f) for f in plans], repeat)
+    total, _ = best(lambda: [job(f) for f in plans], repeat)  # 0.05 m pixels, as documented
     return len(plans), sum(f.size for f in plans), total
 
 
@@ -139,7 +141,7 @@ def main():
     median_ratio = float(np.median([j / c for c, (j, _) in pairs]))
     t_h, _ = best(lambda: contraction_pyramid(free), args.repeat)
     t_tree, _ = best(lambda: component_tree(p), args.repeat)
-    t_rooms, _ = best(lambda: segment_rooms(p, tree=tree), args.repeat)
+    t_rooms, _ = best(lambda: segment_rooms(p, tree=tree, pixel_size=PIXEL_SIZE), args.repeat)
     t_vec, layers = best(lambda: room_layers(rooms, transform=Affine(0.05, 0, 0, 0, -0.05, 0), crs=None), 1)
     res = {"size": n, "rooms": rooms.count, "doors": rooms.doors.count, "tree_nodes": tree.n_nodes,
            "cdt_s": t_cdt, "job_s": t_job, "job_over_cdt": t_job / t_cdt, "median_paired_ratio": median_ratio,
@@ -148,7 +150,7 @@ def main():
     print(f"  one distance_transform_cdt      {t_cdt:7.3f} s")
     print(f"  rooms job in memory             {t_job:7.3f} s  = {t_job / t_cdt:.2f} x cdt   (target <= 1; "
           f"median of {args.repeat} paired runs {median_ratio:.2f} x)")
-    print(f"    heights {t_h:.3f} s, tree {t_tree:.3f} s, rooms+doors {t_rooms:.3f} s")
+    print(f"    heights {t_h:.3f} s, tree {t_tree:.3f} s, rooms+doors (merge, specks) {t_rooms:.3f} s")
     print(f"  vectorising (rooms, doors, adjacency) {t_vec:.3f} s = {t_vec / t_cdt:.2f} x cdt")
     bpp = memory(n)
     res["bytes_per_pixel"] = bpp

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
+import naive
 from indoortopo import clean
 from indoortopo.errors import ArgumentError, FloorplanError
 
@@ -131,3 +132,47 @@ def test_invariants(free, area, width):
     assert (dropped <= free).all() and dropped.any()
     closed = clean.close_gaps(free, pixel_size=1.0, max_width_m=width)
     assert (closed <= free).all() and closed.any()
+
+
+def _small_by_labelling(mask, max_pixels, keep_edge):
+    """Reference: label every component (naive.components), keep those of <= max_pixels."""
+    comps = naive.components(mask)
+    small = np.zeros(mask.shape, dtype=bool)
+    for pixels in comps:
+        rr, cc = np.array(sorted(pixels)).T
+        edge = (rr == 0).any() or (cc == 0).any() or (rr == mask.shape[0] - 1).any() or (cc == mask.shape[1] - 1).any()
+        if len(pixels) <= max_pixels and not (keep_edge and edge):
+            small[rr, cc] = True
+    return small
+
+
+@settings(max_examples=200, deadline=None)
+@given(arrays(bool, st.tuples(st.integers(1, 16), st.integers(1, 16))),
+       st.integers(0, 40), st.booleans())
+def test_small_components_equal_labelling(mask, max_pixels, keep_edge):
+    got = clean._small_components(mask, max_pixels, keep_edge=keep_edge)
+    np.testing.assert_array_equal(got, _small_by_labelling(mask, max_pixels, keep_edge))
+    got = clean._small_components(~mask, max_pixels, keep_edge=keep_edge, value=False)
+    np.testing.assert_array_equal(got, _small_by_labelling(mask, max_pixels, keep_edge))
+
+
+def test_small_components_large_limit_and_shapes():
+    # a comb: one component whose teeth are each reached from the scan before the spine
+    mask = np.zeros((9, 11), dtype=bool)
+    mask[1:8:2, 1:10] = True
+    mask[1:8, 9] = True
+    assert mask.sum() == 39
+    assert not clean._small_components(mask, 38, keep_edge=True).any()
+    np.testing.assert_array_equal(clean._small_components(mask, 39, keep_edge=True), mask)
+    big = np.zeros((1100, 1100), dtype=bool)
+    big[:, 1:] = True  # 1.2 M pixels, above the searches' limit: the labelling path
+    big[5, 0] = True
+    got = clean._small_components(big, 2 ** 21, keep_edge=False)
+    np.testing.assert_array_equal(got, big)
+    assert not clean._small_components(big, 2 ** 21, keep_edge=True).any()
+    big[:, 1] = False  # cut off the pixel on column 0 and pull the rest off the edge
+    big[[0, -1], :] = False
+    big[:, -1] = False
+    got = clean._small_components(big, 2 ** 21, keep_edge=True)
+    assert not got[5, 0] and got.sum() == big.sum() - 1
+    np.testing.assert_array_equal(clean._small_components(~big, 2 ** 21, keep_edge=True, value=False), got)

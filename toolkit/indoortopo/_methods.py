@@ -205,7 +205,7 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
     takes the higher peak, the higher pass to each neighbour and the summed
     boundary, and its pairs are scored again, until no pair meets a rule.
     The passes come from ``tree.edges``, so the cost is O(e log e) for e
-    touching pairs, besides the specks, which cost a labelling of the
+    touching pairs, besides the specks, which cost a linear scan of the
     blocked pixels and, when there are specks, a second pyramid and tree of
     the plan with the specks filled.  Each kernel then joins the room of the
     filled plan at its representative pixel (inside the kernel).
@@ -215,19 +215,17 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
     saddle_high = _ratio(saddle_high, "saddle_high", upper=1.0)
     pocket = _ratio(pocket, "pocket", upper=1.0)
     contact = _ratio(contact, "contact", upper=1.0)
+    specks = None
     if pixel_size is not None and specks_m2:
         from . import clean
-        cleaned = clean.remove_specks(pyramid.free, pixel_size=pixel_size, max_area_m2=specks_m2,
-                                      walkable=False)
-    else:
-        cleaned = None
+        specks = clean._blocked_specks(pyramid.free, pixel_size=pixel_size, max_area_m2=specks_m2)
     opts = dict(persistence=persistence, saddle_low=saddle_low, saddle_high=saddle_high,
                 pocket=pocket, contact=contact)
-    if cleaned is not None and (cleaned != pyramid.free).any():
+    if specks is not None and specks.any():
         from .pyramid import contraction_pyramid
         from .tree import component_tree
 
-        pyr2 = contraction_pyramid(cleaned)
+        pyr2 = contraction_pyramid(pyramid.free | specks)
         tree2 = component_tree(pyr2)
         return _transfer(tree, tree2, group_kernels(pyr2, tree2, **opts))
     return group_kernels(pyramid, tree, **opts)

@@ -11,6 +11,7 @@ All functions take a (rows, cols) boolean mask (True = walkable) and return
 a new one; the input is not changed.
 """
 
+import numba as nb
 import numpy as np
 from scipy import ndimage
 
@@ -51,17 +52,106 @@ def _pixel_size(pixel_size):
     return value
 
 
-def _small_components(mask, max_pixels, *, keep_edge):
-    """Pixels of the 8-connected components of ``mask`` of at most ``max_pixels`` pixels."""
-    lab, n = ndimage.label(mask, structure=_EIGHT)
-    if n == 0:
+def _small_components(mask, max_pixels, *, keep_edge, value=True):
+    """Pixels of the 8-connected components of ``mask == value`` of at most ``max_pixels`` pixels.
+
+    With ``keep_edge``, components that touch the image edge are not small.
+    ``value=False`` finds small components of the False pixels (blocked
+    specks of a free mask) without inverting ``mask``.
+    """
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    limit = int(min(max(np.floor(max_pixels), 0), mask.size))
+    if limit == 0:
         return np.zeros(mask.shape, dtype=bool)
-    area = np.bincount(lab.ravel(), minlength=n + 1)
-    small = area <= max_pixels
-    small[0] = False
-    if keep_edge:
-        small[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
-    return small[lab]
+    if limit > _SEARCH_LIMIT:  # the searches' queues would be large: label everything instead
+        lab, n = ndimage.label(mask == value, structure=_EIGHT)
+        area = np.bincount(lab.ravel(), minlength=n + 1)
+        small = area <= limit
+        small[0] = False
+        if keep_edge:
+            small[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
+        return small[lab]
+    return _small_kernel(mask, bool(value), limit, keep_edge) == _SMALL
+
+
+_SEARCH_LIMIT = 1 << 20
+
+_SMALL = 2
+_BIG = 3
+
+
+@nb.njit(cache=True, nogil=True)
+def _small_kernel(mask, value, limit, keep_edge):
+    """Per pixel: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (:func:`_small_components`).
+
+    One row-major scan with a breadth-first search from each new component,
+    abandoned as soon as it passes ``limit`` pixels (or the edge, with
+    ``keep_edge``): every pixel it reached is then big.  A later pixel of
+    such a component sees an already scanned neighbour (W, NW, N or NE) in
+    the mask, which can only be big, and is marked big at once; so each
+    pixel is searched at most once and the cost is linear, unlike a full
+    labelling that must also count the large components.
+    """
+    rows, cols = mask.shape
+    state = np.zeros((rows, cols), dtype=np.uint8)
+    qr = np.empty(limit + 9, dtype=np.int64)
+    qc = np.empty(limit + 9, dtype=np.int64)
+    for r in range(rows):
+        for c in range(cols):
+            if mask[r, c] != value or state[r, c]:
+                continue
+            if (c > 0 and mask[r, c - 1] == value) or (r > 0 and (
+                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
+                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
+                state[r, c] = _BIG  # joined to a component scanned before: a big one
+                continue
+            state[r, c] = 1
+            qr[0] = r
+            qc[0] = c
+            head = 0
+            tail = 1
+            big = False
+            while head < tail and not big:
+                y = qr[head]
+                x = qc[head]
+                head += 1
+                if keep_edge and (y == 0 or x == 0 or y == rows - 1 or x == cols - 1):
+                    big = True
+                    break
+                for dy in (-1, 0, 1):
+                    yy = y + dy
+                    if yy < 0 or yy >= rows:
+                        continue
+                    for dx in (-1, 0, 1):
+                        xx = x + dx
+                        if xx < 0 or xx >= cols or mask[yy, xx] != value:
+                            continue
+                        s = state[yy, xx]
+                        if s == _BIG:
+                            big = True
+                        elif s == 0:
+                            state[yy, xx] = 1
+                            qr[tail] = yy
+                            qc[tail] = xx
+                            tail += 1
+                if tail > limit:
+                    big = True
+            mark = _BIG if big else _SMALL
+            for j in range(tail):
+                state[qr[j], qc[j]] = mark
+    return state
+
+
+def _speck_pixels(pixel_size, max_area_m2):
+    """Largest speck in pixels (a float) for an area in square metres, both validated."""
+    size = _pixel_size(pixel_size)
+    # (1 + 1e-9): 0.04 m2 at 0.1 m is 4 pixels, not 3.9999999999999996
+    return _positive(max_area_m2, "max_area_m2", "square metres") / (size * size) * (1 + 1e-9)
+
+
+def _blocked_specks(free, *, pixel_size, max_area_m2):
+    """Blocked specks of a (validated) free mask: the pixels :func:`remove_specks` makes free."""
+    return _small_components(free, _speck_pixels(pixel_size, max_area_m2), keep_edge=True, value=False)
 
 
 def remove_specks(free, *, pixel_size, max_area_m2=SPECK_AREA_M2, blocked=True, walkable=True):
@@ -101,7 +191,8 @@ def remove_specks(free, *, pixel_size, max_area_m2=SPECK_AREA_M2, blocked=True, 
     -----
     Both passes label the original mask, so a blocked speck inside a free
     speck is judged on its own.  If removing free specks would leave no free
-    pixel, they are kept.  Cost: two connected-component labellings.
+    pixel, they are kept.  Cost: two linear scans (a breadth-first search
+    from each component, abandoned once it is larger than a speck).
 
     Examples
     --------
@@ -115,12 +206,10 @@ def remove_specks(free, *, pixel_size, max_area_m2=SPECK_AREA_M2, blocked=True, 
     (True, False, 25)
     """
     free = _validate.free_mask(free)
-    size = _pixel_size(pixel_size)
-    # (1 + 1e-9): 0.04 m2 at 0.1 m is 4 pixels, not 3.9999999999999996
-    max_pixels = _positive(max_area_m2, "max_area_m2", "square metres") / (size * size) * (1 + 1e-9)
+    max_pixels = _speck_pixels(pixel_size, max_area_m2)
     out = free.copy()
     if blocked:
-        out |= _small_components(~free, max_pixels, keep_edge=True)
+        out |= _small_components(free, max_pixels, keep_edge=True, value=False)
     if walkable:
         drop = _small_components(free, max_pixels, keep_edge=False)
         if (out & ~drop).any():
