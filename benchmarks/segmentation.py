@@ -37,7 +37,11 @@ MIN_SIZE = 100
 PIXEL_SIZE = 0.05
 METHOD_OPTIONS = {"merge": {"pixel_size": PIXEL_SIZE}}
 # Variants scored besides the methods: name -> (method, segment_rooms options).
-VARIANT_METHODS = {"merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True})}
+VARIANT_METHODS = {
+    "merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True}),
+    "merge+furniture": ("merge", {"pixel_size": PIXEL_SIZE, "furniture": True}),
+    "merge+op+furn": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True, "furniture": True}),
+}
 
 
 def _segment(free, name):
@@ -92,13 +96,13 @@ def _num(x):
     return f"{x:d}" if isinstance(x, int) else f"{x:.1f}"
 
 
-HEADER = f"{'map':<20} {'variant':<12} {'method':<14} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} " \
+HEADER = f"{'map':<20} {'variant':<12} {'method':<16} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} " \
          f"{'segs':>5} {'rooms':>5} {'over':>4} {'under':>5} {'time s':>7}"
 
 
 def _line(label, variant, method, r):
     return (
-        f"{label:<20} {variant:<12} {method:<14} {_pct(r['recall']):>6} {_pct(r['precision']):>6} "
+        f"{label:<20} {variant:<12} {method:<16} {_pct(r['recall']):>6} {_pct(r['precision']):>6} "
         f"{_pct(r['mean_iou']):>6} {_pct(r['f1']):>6} {_num(r['n_segments']):>5} {_num(r['n_rooms']):>5} "
         f"{_num(r['over_segmented']):>4} {_num(r['under_segmented']):>5} {r['seconds']:>7.2f}"
     )
@@ -142,6 +146,7 @@ def main(argv=None):
     # Warm up (numba compiles on first use) so the times are per map, not per session.
     warm = np.zeros((9, 9), dtype=bool)
     warm[1:8, 1:8] = True
+    warm[4, 4] = False  # a table, so that the furniture kernels compile too
     for method in methods:
         _segment(warm, method)
     results = run(folder, methods)
@@ -157,12 +162,12 @@ def main(argv=None):
     print(PUBLISHED)
     print()
     print("methods table (means over maps, %; target = the issue's; 'met' if all four are)")
-    print(f"{'variant':<12} {'method':<14} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} {'time s':>7}  target")
+    print(f"{'variant':<12} {'method':<16} {'recall':>6} {'prec':>6} {'mIoU':>6} {'F1':>6} {'time s':>7}  target")
     for m in sorted(means, key=lambda m: (m["variant"] != "unfurnished", m["method"])):
         goal = TARGETS[m["variant"]]
         got = (m["recall"], m["precision"], m["mean_iou"], m["f1"])
         ok = "met" if all(g >= t for g, t in zip(got, goal)) else "not met"
-        print(f"{m['variant']:<12} {m['method']:<14} " + " ".join(f"{_pct(v):>6}" for v in got)
+        print(f"{m['variant']:<12} {m['method']:<16} " + " ".join(f"{_pct(v):>6}" for v in got)
               + f" {m['seconds']:>7.2f}  " + "/".join(f"{100 * t:.0f}" for t in goal) + f" {ok}")
     if args.json:
         io.write_json(args.json, {"data": str(folder), "min_size": MIN_SIZE, "maps": results, "means": means})

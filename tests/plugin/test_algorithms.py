@@ -281,6 +281,28 @@ def test_rooms_with_openings_match_toolkit(plugin, tmp_path):
     np.testing.assert_allclose(widths, np.sort(direct.layers["doors"]["width"]))
 
 
+def test_rooms_over_furniture_match_toolkit(plugin, tmp_path):
+    from conftest import _transform
+    from indoortopo import io as tio
+    from indoortopo import synthetic
+    from indoortopo.jobs import rooms_job
+
+    free = synthetic.office_floor((300, 400), seed=3, furniture=0.4).free
+    tif = tmp_path / "furnished.tif"
+    tio.write_raster(tif, free.astype(np.uint8) * 255, transform=_transform(0.05), crs=CRS)
+    params = {"INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
+              "ADJACENCY": "TEMPORARY_OUTPUT"}
+    res = processing.run("indoortopo:rooms", dict(params, FURNITURE=True))
+    plain = processing.run("indoortopo:rooms", params)
+    direct = rooms_job(tio.read_floorplan(tif), furniture=True)
+    area = sum(f.geometry().area() for f in res["ROOMS"].getFeatures())
+    plain_area = sum(f.geometry().area() for f in plain["ROOMS"].getFeatures())
+    assert area == pytest.approx(direct.layers["rooms"].area.sum(), rel=1e-9)
+    assert plain_area == pytest.approx(direct.plan.free_area, rel=1e-9)
+    assert area > plain_area
+    assert res["ROOM_COUNT"] == direct.rooms.count
+
+
 def test_rooms_with_openings_and_the_paper_method_is_refused(plugin, tmp_path):
     from qgis.core import QgsProcessingException
 

@@ -17,9 +17,11 @@ are walls.  It is cut when
   edge or cover at least ``wall_area_m2``; furniture is not a wall);
 * on one side (the *opening*), both walls end within ``reach_m``, and past
   their ends the free space reaches beyond both ends of the chord by at
-  least the chord's length (and ``reach_m``), over a depth of a quarter of
+  least the chord's length (and ``reach_m``), over a depth of 0.43 times
   the chord's length: the chord spans the gap between two wall ends that
-  open onto a space at least as wide (a doorway across a corridor does not);
+  open onto a space at least as wide (a doorway across a corridor does not,
+  nor does a corridor between two facing doors, whose walls resume after a
+  door's width, under half the corridor's);
 * on the other side, either a wall closes the space behind the chord at a
   depth of at least ``depth`` times the chord's length (a cubicle or a room
   open along one side), or the space widens past both ends within
@@ -46,7 +48,7 @@ MAX_WIDTH_M = 3.0
 REACH_M = 0.4
 WALL_AREA_M2 = 1.0
 DEPTH = 0.9
-FRONT = 0.25  # ... over a depth of this many chord lengths in front of the wall ends
+FRONT = 0.43  # ... over a depth of this many chord lengths in front of the wall ends (deeper than a door)
 BEYOND = 1.0  # past the wall ends the space in front reaches this many chord lengths
 GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 

@@ -70,6 +70,10 @@ def _parser():
                    help="also cut wide openings between wall ends into doors: open cubicles, rooms "
                         "open along one side, doors as wide as the corridor (merge method; needs a "
                         "plan in metres; about 2.5x slower)")
+    r.add_argument("--furniture", action="store_true",
+                   help="draw each room over its furniture: blocked pieces short in every direction "
+                        "(tables, shelves, also against a wall) that touch only that room join it, so "
+                        "room polygons have no holes for them (merge method; needs a plan in metres)")
     _reading_options(r)
 
     y = sub.add_parser(
@@ -153,7 +157,8 @@ def _rooms(args, progress):
         io.check_output_path(args.tree, "graph")
     progress(0.0, f"reading {args.plan}")
     plan = _read(args)
-    result = rooms_job(plan, method=args.method, openings=args.openings, progress=progress)
+    result = rooms_job(plan, method=args.method, openings=args.openings, furniture=args.furniture,
+                       progress=progress)
     written = io.write_layers(args.output, result.layers)
     t, crs = plan.transform, plan.crs
     if "labels" in rasters:
@@ -217,7 +222,7 @@ def _demo(args, progress):
     ns = argparse.Namespace(
         plan=str(sample_path()), output=str(out / "rooms.gpkg"), labels=str(out / "room_labels.tif"),
         height=str(out / "height.tif"), degree=None, tree=str(out / "tree.json"), method="paper",
-        openings=False, band=None, free_threshold=None, invert=False, pixel_size=None)
+        openings=False, furniture=False, band=None, free_threshold=None, invert=False, pixel_size=None)
     result = _rooms(ns, progress)
     rooms = result.layers["rooms"]
     print(f"sample: {result.plan!r}")

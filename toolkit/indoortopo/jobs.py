@@ -143,7 +143,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=False, progress=None):
+def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -157,6 +157,9 @@ def rooms_job(plan, *, method="merge", openings=False, progress=None):
         Also cut wide openings between wall ends into doors (open cubicles,
         rooms open along one side); needs a plan in metres.  See
         :func:`indoortopo.rooms.segment_rooms`.
+    furniture : bool, default False
+        Draw each room over the furniture in it and against its walls (the
+        room polygons then cover it); needs a plan in metres.
     progress : callable, optional
         ``progress(fraction, message)``; return ``False`` to cancel.
 
@@ -176,13 +179,14 @@ def rooms_job(plan, *, method="merge", openings=False, progress=None):
     True
     """
     _check_plan(plan)
-    if openings and plan.metres_per_pixel is None:
+    what = "openings" if openings else "furniture" if furniture else None
+    if what and plan.metres_per_pixel is None:
         raise ArgumentError(
-            "openings needs a plan in metres: its CRS is not metric and no pixel size is known; "
+            f"{what} needs a plan in metres: its CRS is not metric and no pixel size is known; "
             "give the pixel size (--pixel-size METRES) or a plan in a projected CRS"
         )
-    if openings:
-        _check_openings(method)  # before the work, not after the tree
+    if what:
+        _check_openings(method, what)  # before the work, not after the tree
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
@@ -191,6 +195,6 @@ def rooms_job(plan, *, method="merge", openings=False, progress=None):
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if method == "merge" else {}
-    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, **options)
+    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture, **options)
     prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
     return RoomsResult(plan=plan, pyramid=pyr, tree=tree, rooms=rooms, _progress=prog)

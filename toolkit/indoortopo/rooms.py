@@ -118,7 +118,7 @@ METHODS = {"paper": _paper, "merge": _methods.merge_kernels}
 """Room methods by name: ``f(pyramid, tree, **options) -> room index (0..) of every kernel``."""
 
 
-def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, **options):
+def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furniture=False, **options):
     """Segment the free space into rooms and find the doors between them.
 
     Parameters
@@ -141,6 +141,13 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, **optio
         then join a neighbouring room; door lines are measured on the plan
         itself.  ``Rooms.kernels`` then refer to the tree of the cut plan.
         See :mod:`indoortopo._openings` for the rules.
+    furniture : bool, default False
+        Draw each room to its walls over the furniture that stands in it or
+        against its walls: blocked pieces that are short in every direction
+        (at most 2 m along rows, columns and diagonals, at most 3 m across)
+        and touch only this room get its label, so ``labels`` is then
+        nonzero on those blocked pixels and ``area`` counts them.  Needs the
+        method option ``pixel_size``.  See :mod:`indoortopo._furniture`.
     **options
         Options of the method (``"merge"``: ``persistence``, ``saddle_low``,
         ``saddle_high``, ``pocket``, ``contact``, ``pixel_size``,
@@ -188,15 +195,23 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, **optio
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
-    if openings:
-        _check_openings(method)
-        r = _with_openings(pyramid, method, options)
-        if r is not None:
-            return r
-    if tree is None:  # not before the openings: they segment a cut plan with its own tree
-        tree = component_tree(pyramid)
-    room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
-    return rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
+    if openings or furniture:
+        what = "openings" if openings else "furniture"
+        _check_openings(method, what)
+        size = _metres(options, method, what)
+    r = _with_openings(pyramid, method, options, size) if openings else None
+    if r is None:
+        if tree is None:  # not before the openings: they segment a cut plan with its own tree
+            tree = component_tree(pyramid)
+        room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
+        r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
+    if furniture:
+        from ._furniture import assign_furniture
+
+        labels = assign_furniture(r.labels, pyramid.free, pixel_size=size)
+        if labels is not r.labels:
+            r = replace(r, labels=labels, area=_areas(labels, r.count))
+    return r
 
 
 def _method_options(method):
@@ -205,27 +220,33 @@ def _method_options(method):
     return list(inspect.signature(METHODS[method]).parameters)[2:]
 
 
-def _check_openings(method):
-    """Raise ArgumentError unless ``openings=True`` works with ``method`` (it needs ``pixel_size``)."""
+def _check_openings(method, what="openings"):
+    """Raise ArgumentError unless ``openings`` (or ``furniture``) works with ``method``: needs ``pixel_size``."""
     if "pixel_size" not in _method_options(method):
         able = [m for m in METHODS if "pixel_size" in _method_options(m)]
         raise _validate.ArgumentError(
-            f"openings works with the {' or '.join(able)} method, not {method!r}: "
+            f"{what} works with the {' or '.join(able)} method, not {method!r}: "
             "it needs a method with the pixel_size option"
         )
 
 
-def _with_openings(pyramid, method, options):
-    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`); None if none."""
-    from . import _openings
+def _metres(options, method, what):
+    """The validated ``pixel_size`` method option that ``openings`` and ``furniture`` need."""
     from .clean import _pixel_size
 
     if options.get("pixel_size") is None:
         raise _validate.ArgumentError(
-            f"openings=True needs the pixel size in metres: pass pixel_size= (method {method!r}), "
+            f"{what}=True needs the pixel size in metres: pass pixel_size= (method {method!r}), "
             "e.g. Floorplan.metres_per_pixel or the resolution of the scan"
         )
-    cut, chords = _openings.cut_openings(pyramid.free, pixel_size=_pixel_size(options["pixel_size"]))
+    return _pixel_size(options["pixel_size"])
+
+
+def _with_openings(pyramid, method, options, pixel_size):
+    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`); None if none."""
+    from . import _openings
+
+    cut, chords = _openings.cut_openings(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:
         return None
     pyr = contraction_pyramid(cut)
@@ -233,8 +254,12 @@ def _with_openings(pyramid, method, options):
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
     labels = _openings.fill_from_neighbours(r.labels, pyramid.free)
-    area = np.bincount(labels.ravel(), minlength=r.count + 1)[1:].astype(np.int64)
-    return replace(r, labels=labels, area=area)
+    return replace(r, labels=labels, area=_areas(labels, r.count))
+
+
+def _areas(labels, n):
+    """Pixels of each room 1..n of a label raster: ndarray of int64, shape (n,)."""
+    return np.bincount(labels.ravel(), minlength=n + 1)[1:n + 1].astype(np.int64)
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):

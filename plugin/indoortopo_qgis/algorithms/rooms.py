@@ -22,6 +22,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
     LABELS = "LABELS"
     METHOD = "METHOD"
     OPENINGS = "OPENINGS"
+    FURNITURE = "FURNITURE"
     ROOM_COUNT = "ROOM_COUNT"
     DOOR_COUNT = "DOOR_COUNT"
 
@@ -40,6 +41,11 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "(open cubicles, rooms open along one side, doors as wide as the corridor) into doors, "
         "from wall end to wall end. Needs a plan in metres (a projected CRS or Pixel size) "
         "and the merge method; takes about 2.5 times as long.</p>"
+        "<p><b>Draw rooms over their furniture</b>: blocked pieces that are short in every "
+        "direction (tables, shelves, also against a wall; at most 2 m along rows, columns and "
+        "diagonals and 3 m across) and touch only one room join that room, so its polygon "
+        "has no holes or bites for them. Its area then counts them. Needs a plan in metres "
+        "and the merge method.</p>"
     )
 
     #: Room methods offered (indoortopo.rooms.METHODS), the default first.
@@ -52,6 +58,9 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             defaultValue=0))
         self.addParameter(QgsProcessingParameterBoolean(
             self.OPENINGS, "Cut wide openings between wall ends into doors (merge method, plan in metres)",
+            defaultValue=False))
+        self.addParameter(QgsProcessingParameterBoolean(
+            self.FURNITURE, "Draw rooms over their furniture (merge method, plan in metres)",
             defaultValue=False))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
@@ -69,7 +78,8 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
 
         method = self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
         openings = self.parameterAsBoolean(parameters, self.OPENINGS, context)
-        result = rooms_job(plan, method=method, openings=openings, progress=progress)
+        furniture = self.parameterAsBoolean(parameters, self.FURNITURE, context)
+        result = rooms_job(plan, method=method, openings=openings, furniture=furniture, progress=progress)
         result.layers  # noqa: B018 - vectorise inside the job's progress/cancel window
         return result
 
