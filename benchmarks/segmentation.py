@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from indoortopo import io, rooms
+from indoortopo import io, rooms, synthetic
 from indoortopo.evaluate import evaluate, read_truth
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -144,9 +144,7 @@ def main(argv=None):
         return 0
     print(f"{len(names)} maps in {folder}; methods: {', '.join(methods)}; min_size {MIN_SIZE} px")
     # Warm up (numba compiles on first use) so the times are per map, not per session.
-    warm = np.zeros((9, 9), dtype=bool)
-    warm[1:8, 1:8] = True
-    warm[4, 4] = False  # a table, so that the furniture kernels compile too
+    warm = synthetic.office_floor((200, 300), seed=0, furniture=0.3).free  # doors and tables: every kernel
     for method in methods:
         _segment(warm, method)
     results = run(folder, methods)

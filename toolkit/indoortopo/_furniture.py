@@ -24,82 +24,115 @@ RUN_M = 2.0
 EXTENT_M = 3.0
 
 _jit = nb.njit(cache=True, nogil=True)
+_pjit = nb.njit(cache=True, nogil=True, parallel=True)
+
+
+@_pjit
+def _short_rows_and_columns(free, limit):
+    """Blocked pixels whose runs along the row and the column are at most ``limit`` and off the edge."""
+    rows, cols = free.shape
+    cand = np.zeros((rows, cols), dtype=np.bool_)
+    for r in nb.prange(rows):
+        c = 0
+        while c < cols:
+            if free[r, c]:
+                c += 1
+                continue
+            a = c
+            while c < cols and not free[r, c]:
+                c += 1
+            if a > 0 and c < cols and c - a <= limit:
+                cand[r, a:c] = True
+    block = 64
+    for bi in nb.prange((cols + block - 1) // block):
+        c0 = bi * block
+        c1 = min(c0 + block, cols)
+        start = np.zeros(c1 - c0, dtype=np.int64)  # first blocked row of the open run per column
+        for r in range(rows + 1):
+            for c in range(c0, c1):
+                if r < rows and not free[r, c]:
+                    continue
+                a = start[c - c0]
+                start[c - c0] = r + 1
+                if a < r and (a == 0 or r == rows or r - a > limit):
+                    for y in range(a, r):
+                        cand[y, c] = False
+    return cand
 
 
 @_jit
-def _bounded(free, dy, dx, limit, out):
-    """AND into ``out``: each blocked pixel's run along (dy, dx) is at most ``limit`` and off the edge."""
+def _short_diagonals(free, cand, limit):
+    """The (row, col) of the pixels of ``cand`` whose two diagonal runs are short too; clears the others."""
     rows, cols = free.shape
-    done = np.zeros((rows, cols), dtype=np.bool_)
+    out_r = []
+    out_c = []
     for r in range(rows):
         for c in range(cols):
-            if free[r, c] or done[r, c]:
+            if not cand[r, c]:
                 continue
-            y, x = r, c  # walk back to the start of the run
-            while 0 <= y - dy < rows and 0 <= x - dx < cols and not free[y - dy, x - dx]:
-                y -= dy
-                x -= dx
-            ok = 0 <= y - dy < rows and 0 <= x - dx < cols
-            n = 0
-            yy, xx = y, x
-            while 0 <= yy < rows and 0 <= xx < cols and not free[yy, xx]:
-                n += 1
-                yy += dy
-                xx += dx
-            ok = ok and 0 <= yy < rows and 0 <= xx < cols and n <= limit
-            yy, xx = y, x
-            while 0 <= yy < rows and 0 <= xx < cols and not free[yy, xx]:
-                done[yy, xx] = True
-                if not ok:
-                    out[yy, xx] = False
-                yy += dy
-                xx += dx
+            ok = True
+            for dx in (1, -1):
+                n = 1
+                for s in (1, -1):
+                    y, x = r + s, c + s * dx
+                    while 0 <= y < rows and 0 <= x < cols and not free[y, x] and n <= limit:
+                        n += 1
+                        y += s
+                        x += s * dx
+                    if not (0 <= y < rows and 0 <= x < cols):
+                        n = limit + 1
+                if n > limit:
+                    ok = False
+                    break
+            if ok:
+                out_r.append(r)
+                out_c.append(c)
+            else:
+                cand[r, c] = False
+    return np.array(out_r, dtype=np.int64), np.array(out_c, dtype=np.int64)
 
 
 @_jit
-def _assign(labels, cand, extent):
-    """Give each piece of ``cand`` that spans at most ``extent`` and touches one room that room's label."""
+def _assign(labels, cand, seeds_r, seeds_c, extent):
+    """Give each piece of ``cand`` that spans less than ``extent`` and touches one room that room's label."""
     rows, cols = labels.shape
     out = labels.copy()
-    seen = np.zeros((rows, cols), dtype=np.bool_)
-    qr = np.empty(rows * cols if rows * cols < 1 << 16 else 1 << 16, dtype=np.int64)
-    qc = np.empty_like(qr)
-    for r0 in range(rows):
-        for c0 in range(cols):
-            if not cand[r0, c0] or seen[r0, c0]:
-                continue
-            # breadth-first search of the piece; the queue grows when needed
-            seen[r0, c0] = True
-            qr[0] = r0
-            qc[0] = c0
-            head, tail = 0, 1
-            room, rooms_seen = 0, 0
-            rmin, rmax, cmin, cmax = r0, r0, c0, c0
-            while head < tail:
-                y = qr[head]
-                x = qc[head]
-                head += 1
-                rmin, rmax, cmin, cmax = min(rmin, y), max(rmax, y), min(cmin, x), max(cmax, x)
-                for dy in (-1, 0, 1):
-                    for dx in (-1, 0, 1):
-                        yy, xx = y + dy, x + dx
-                        if not (0 <= yy < rows and 0 <= xx < cols):
-                            continue
-                        lab = labels[yy, xx]
-                        if lab != 0 and lab != room:
-                            rooms_seen += 1
-                            room = lab
-                        elif cand[yy, xx] and not seen[yy, xx]:
-                            seen[yy, xx] = True
-                            if tail == qr.shape[0]:
-                                qr = np.concatenate((qr, np.empty_like(qr)))
-                                qc = np.concatenate((qc, np.empty_like(qc)))
-                            qr[tail] = yy
-                            qc[tail] = xx
-                            tail += 1
-            if rooms_seen == 1 and rmax - rmin < extent and cmax - cmin < extent:
-                for j in range(tail):
-                    out[qr[j], qc[j]] = room
+    seen = cand.copy()  # True: a candidate not yet reached
+    n = seeds_r.shape[0]
+    qr = np.empty(n, dtype=np.int64)
+    qc = np.empty(n, dtype=np.int64)
+    for j in range(n):
+        r0, c0 = seeds_r[j], seeds_c[j]
+        if not seen[r0, c0]:
+            continue
+        seen[r0, c0] = False
+        qr[0] = r0
+        qc[0] = c0
+        head, tail = 0, 1
+        room, rooms_seen = 0, 0
+        rmin, rmax, cmin, cmax = r0, r0, c0, c0
+        while head < tail:
+            y = qr[head]
+            x = qc[head]
+            head += 1
+            rmin, rmax, cmin, cmax = min(rmin, y), max(rmax, y), min(cmin, x), max(cmax, x)
+            for dy in (-1, 0, 1):
+                for dx in (-1, 0, 1):
+                    yy, xx = y + dy, x + dx
+                    if not (0 <= yy < rows and 0 <= xx < cols):
+                        continue
+                    lab = labels[yy, xx]
+                    if lab != 0 and lab != room:
+                        rooms_seen += 1
+                        room = lab
+                    elif seen[yy, xx]:
+                        seen[yy, xx] = False
+                        qr[tail] = yy
+                        qc[tail] = xx
+                        tail += 1
+        if rooms_seen == 1 and rmax - rmin < extent and cmax - cmin < extent:
+            for k in range(tail):
+                out[qr[k], qc[k]] = room
     return out
 
 
@@ -133,9 +166,8 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     ([[1, 1], [1, 1]], 0, 0)
     """
     limit = max(1, int(round(run_m / pixel_size)))
-    cand = ~free
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        _bounded(free, dy, dx, limit, cand)
-    if not cand.any():
+    cand = _short_rows_and_columns(free, limit)
+    seeds_r, seeds_c = _short_diagonals(free, cand, limit)
+    if seeds_r.size == 0:
         return labels
-    return _assign(labels, cand, max(1, int(round(extent_m / pixel_size))))
+    return _assign(labels, cand, seeds_r, seeds_c, max(1, int(round(extent_m / pixel_size))))

@@ -35,7 +35,7 @@ kept (the one across the opening, not those slanting into the jambs).
 import numba as nb
 import numpy as np
 
-from .clean import _small_components
+from .clean import _BIG, _small_kernel
 
 __all__ = []
 
@@ -54,30 +54,39 @@ GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 
 
 @_jit
-def _all(free, y, a, b):
-    """All of free[y, a:b] (clipped to the row) is free; an empty range is not."""
+def _px(free, v, line, pos):
+    """Pixel ``pos`` of row ``line`` (``v`` False) or of column ``line`` (``v`` True)."""
+    return free[pos, line] if v else free[line, pos]
+
+
+@_jit
+def _all(free, v, y, a, b):
+    """All of line ``y``'s pixels a:b (clipped to the line) are free; an empty range is not."""
     a = max(a, 0)
-    b = min(b, free.shape[1])
+    b = min(b, free.shape[0] if v else free.shape[1])
     if a >= b:
         return False
     for x in range(a, b):
-        if not free[y, x]:
+        if not _px(free, v, y, x):
             return False
     return True
 
 
 @_jit
-def _share(free, y, a, b):
+def _share(free, v, y, a, b):
     n = 0
     for x in range(a, b):
-        n += free[y, x]
+        n += _px(free, v, y, x)
     return n / max(b - a, 1)
 
 
 @_jit
-def _accept(free, y, x1, x2, reach, depth, beyond, front):
-    """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
-    rows = free.shape[0]
+def _accept(free, v, y, x1, x2, reach, depth, beyond, front):
+    """Whether the run x1..x2 of line ``y`` (a row, or a column if ``v``) is a chord across an opening.
+
+    See the module notes; "rows" below are the lines parallel to the chord.
+    """
+    rows = free.shape[1] if v else free.shape[0]
     n = x2 - x1 + 1
     for side in (-1, 1):
         ok = True
@@ -85,7 +94,7 @@ def _accept(free, y, x1, x2, reach, depth, beyond, front):
             ends = False
             for k in range(1, reach + 1):
                 yy = y + side * k
-                if 0 <= yy < rows and free[yy, jx]:
+                if 0 <= yy < rows and _px(free, v, yy, jx):
                     ends = True
                     break
             if not ends:
@@ -97,8 +106,8 @@ def _accept(free, y, x1, x2, reach, depth, beyond, front):
         wide = True
         for k in range(reach + 1, reach + 1 + max(1, int(front * n))):
             yy = y + side * k
-            if not (0 <= yy < rows and _all(free, yy, x1 - far, x1) and _all(free, yy, x2 + 1, x2 + 1 + far)
-                    and _share(free, yy, x1, x2 + 1) > 0.9):
+            if not (0 <= yy < rows and _all(free, v, yy, x1 - far, x1)
+                    and _all(free, v, yy, x2 + 1, x2 + 1 + far) and _share(free, v, yy, x1, x2 + 1) > 0.9):
                 wide = False
                 break
         if not wide:
@@ -107,49 +116,81 @@ def _accept(free, y, x1, x2, reach, depth, beyond, front):
             y2 = y - side * d
             if not (0 <= y2 < rows):
                 break
-            if _share(free, y2, x1, x2 + 1) < 0.3:
+            if _share(free, v, y2, x1, x2 + 1) < 0.3:
                 if d > depth * n:
                     return True
                 break
-            if _all(free, y2, x1 - reach, x1) and _all(free, y2, x2 + 1, x2 + 1 + reach):
+            if _all(free, v, y2, x1 - reach, x1) and _all(free, v, y2, x2 + 1, x2 + 1 + reach):
                 if d <= reach:
                     return True
                 break
     return False
 
 
+@_jit
+def _is_wall(state, v, line, pos):
+    return _px(state, v, line, pos) == _BIG
+
+
+@_jit
+def _consider(free, state, v, line, x1, x2, lmin, lmax, reach, depth, beyond, front, found, count):
+    """Record the free run x1..x2 of ``line`` in ``found`` if it is an accepted chord."""
+    npos = free.shape[0] if v else free.shape[1]
+    n = x2 - x1 + 1
+    if n < lmin or n > lmax or x1 == 0 or x2 == npos - 1:
+        return
+    if not (_is_wall(state, v, line, x1 - 1) and _is_wall(state, v, line, x2 + 1)):
+        return
+    if count[line] < found.shape[1] and _accept(free, v, line, x1, x2, reach, depth, beyond, front):
+        found[line, count[line], 0] = x1
+        found[line, count[line], 1] = x2
+        count[line] += 1
+
+
 @_pjit
-def _row_chords(free, wall, lmin, lmax, reach, depth, beyond, front):
-    """Accepted chords along the rows: (k, 3) int64 of row, first and last column."""
+def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
+    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel.
+
+    ``state`` marks the walls (``_BIG``).  Columns are scanned in blocks of
+    64, row by row, so that memory is read in order.
+    """
     rows, cols = free.shape
-    kmax = cols // max(lmin, 1) + 1
-    found = np.zeros((rows, kmax, 2), dtype=np.int64)
-    count = np.zeros(rows, dtype=np.int64)
-    for y in nb.prange(rows):
-        x = 0
-        while x < cols:
-            if not free[y, x]:
-                x += 1
-                continue
-            x1 = x
-            while x < cols and free[y, x]:
-                x += 1
-            x2 = x - 1
-            n = x2 - x1 + 1
-            if n < lmin or n > lmax or x1 == 0 or x2 == cols - 1:
-                continue
-            if not (wall[y, x1 - 1] and wall[y, x2 + 1]):
-                continue
-            if _accept(free, y, x1, x2, reach, depth, beyond, front) and count[y] < kmax:
-                found[y, count[y], 0] = x1
-                found[y, count[y], 1] = x2
-                count[y] += 1
+    nlines, npos = (cols, rows) if v else (rows, cols)
+    kmax = npos // max(lmin, 1) + 1
+    found = np.zeros((nlines, kmax, 2), dtype=np.int64)
+    count = np.zeros(nlines, dtype=np.int64)
+    if not v:
+        for y in nb.prange(rows):
+            x = 0
+            while x < cols:
+                if not free[y, x]:
+                    x += 1
+                    continue
+                x1 = x
+                while x < cols and free[y, x]:
+                    x += 1
+                _consider(free, state, v, y, x1, x - 1, lmin, lmax, reach, depth, beyond, front, found, count)
+    else:
+        block = 64
+        for bi in nb.prange((cols + block - 1) // block):
+            c0 = bi * block
+            c1 = min(c0 + block, cols)
+            start = np.full(c1 - c0, -1, dtype=np.int64)  # first free pixel of the open run per column
+            for y in range(rows + 1):
+                for c in range(c0, c1):
+                    if y < rows and free[y, c]:
+                        if start[c - c0] < 0:
+                            start[c - c0] = y
+                    elif start[c - c0] >= 0:
+                        _consider(free, state, v, c, start[c - c0], y - 1, lmin, lmax, reach, depth, beyond,
+                                  front, found, count)
+                        start[c - c0] = -1
     total = 0
-    for y in range(rows):
+    for y in range(nlines):
         total += count[y]
     out = np.empty((total, 3), dtype=np.int64)
     j = 0
-    for y in range(rows):
+    for y in range(nlines):
         for k in range(count[y]):
             out[j, 0] = y
             out[j, 1] = found[y, k, 0]
@@ -181,12 +222,6 @@ def _shortest(chords, reach):
     return chords[keep]
 
 
-def _walls(free, min_pixels):
-    """Blocked pixels of components that touch the image edge or have at least ``min_pixels`` pixels."""
-    blocked = ~free
-    return blocked & ~_small_components(blocked, min_pixels - 1, keep_edge=True)
-
-
 def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH_M,
                  reach_m=REACH_M, wall_area_m2=WALL_AREA_M2, depth=DEPTH):
     """The free mask with every wide opening narrowed to a quarter of its width.
@@ -208,55 +243,71 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     lmin = max(2, int(round(min_width_m / pixel_size)))
     lmax = max(lmin, int(round(max_width_m / pixel_size)))
     reach = max(1, int(round(reach_m / pixel_size)))
-    wall = _walls(free, max(1, int(round(wall_area_m2 / pixel_size ** 2))))
+    # walls: blocked components that touch the image edge or have at least wall_area_m2
+    min_pixels = max(1, int(round(wall_area_m2 / pixel_size ** 2)))
+    state = _small_kernel(free, False, min_pixels - 1, True)
     parts = []
-    for vertical, (f, w) in enumerate(((free, wall), (np.ascontiguousarray(free.T), np.ascontiguousarray(wall.T)))):
-        ch = _row_chords(f, w, lmin, lmax, reach, depth, BEYOND, FRONT)
+    for vertical in (False, True):
+        ch = _chords(free, state, vertical, lmin, lmax, reach, depth, BEYOND, FRONT)
         if ch.shape[0]:
             ch = _shortest(ch, reach)
-        parts.append(np.c_[np.full(ch.shape[0], vertical), ch])
-    chords = np.concatenate(parts).astype(np.int64) if parts else np.empty((0, 4), np.int64)
+        parts.append(np.c_[np.full(ch.shape[0], int(vertical)), ch])
+    chords = np.concatenate(parts).astype(np.int64)
     cut = free.copy()
+    rr, cc = virtual_walls(chords)
+    cut[rr, cc] = False
+    return cut, chords
+
+
+def virtual_walls(chords):
+    """(row, col) of the pixels that :func:`cut_openings` blocks: ndarrays of int64, shape (m,).
+
+    Each chord keeps ``GAP`` of its length open in its middle.
+    """
+    rows, cols = [], []
     for vertical, line, a, b in chords.tolist():
         gap = max(1, int((b - a + 1) * GAP))
         mid = (a + b) // 2
         idx = np.arange(a, b + 1)
         idx = idx[np.abs(idx - mid) > gap // 2]
-        if vertical:
-            cut[idx, line] = False
-        else:
-            cut[line, idx] = False
-    return cut, chords
+        rows.append(idx if vertical else np.full(idx.size, line))
+        cols.append(np.full(idx.size, line) if vertical else idx)
+    if not rows:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    return np.concatenate(rows).astype(np.int64), np.concatenate(cols).astype(np.int64)
 
 
 @_jit
-def fill_from_neighbours(labels, free):
-    """Give free pixels without a label (the virtual walls) the label of a labelled 8-neighbour."""
+def fill_from_neighbours(labels, free, rr, cc):
+    """Give the pixels ``(rr, cc)`` (the virtual walls) the label of a labelled free 8-neighbour.
+
+    Pixels with no labelled neighbour yet wait for a later round, so a wall
+    several pixels thick is filled from its sides inwards.
+    """
     rows, cols = labels.shape
     out = labels.copy()
-    todo = True
-    while todo:
-        todo = False
+    todo = np.ones(rr.shape[0], dtype=np.bool_)
+    changed = True
+    while changed:
         changed = False
-        for r in range(rows):
-            for c in range(cols):
-                if not free[r, c] or out[r, c] != 0:
-                    continue
-                best = 0
-                for dr in (-1, 0, 1):
-                    for dc in (-1, 0, 1):
-                        rr = r + dr
-                        cc = c + dc
-                        if 0 <= rr < rows and 0 <= cc < cols and out[rr, cc] != 0 and free[rr, cc]:
-                            best = out[rr, cc]
-                            break
-                    if best:
+        for j in range(rr.shape[0]):
+            r = rr[j]
+            c = cc[j]
+            if not todo[j] or not free[r, c] or out[r, c] != 0:
+                todo[j] = False
+                continue
+            best = 0
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    y = r + dr
+                    x = c + dc
+                    if 0 <= y < rows and 0 <= x < cols and out[y, x] != 0 and free[y, x]:
+                        best = out[y, x]
                         break
                 if best:
-                    out[r, c] = best
-                    changed = True
-                else:
-                    todo = True
-        if not changed:
-            break
+                    break
+            if best:
+                out[r, c] = best
+                todo[j] = False
+                changed = True
     return out

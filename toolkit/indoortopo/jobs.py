@@ -58,8 +58,11 @@ class RoomsResult:
 
     Attributes
     ----------
-    plan, pyramid, tree, rooms
+    plan, pyramid, rooms
         The input and the pixel results.
+    tree : ComponentTree
+        The component tree of the plan (built on first use when the rooms
+        come from a cut plan, ``openings=True``).
     layers : dict of GeoDataFrame
         ``rooms``, ``doors`` and ``adjacency`` in the plan's CRS (built on first use).
     tree_layers : dict of GeoDataFrame
@@ -68,9 +71,13 @@ class RoomsResult:
 
     plan: Floorplan
     pyramid: Pyramid
-    tree: ComponentTree
     rooms: Rooms
+    _tree: "ComponentTree | None" = field(repr=False, default=None)
     _progress: Progress = field(repr=False, default=None)
+
+    @cached_property
+    def tree(self):
+        return self._tree if self._tree is not None else component_tree(self.pyramid)
 
     @cached_property
     def layers(self):
@@ -190,11 +197,14 @@ def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
-    prog(0.2, "building the component tree")
-    tree = component_tree(pyr)
+    if openings:  # the rooms come from the cut plan's tree; the plan's own is built on demand
+        tree = None
+    else:
+        prog(0.2, "building the component tree")
+        tree = component_tree(pyr)
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if method == "merge" else {}
     rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture, **options)
     prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
-    return RoomsResult(plan=plan, pyramid=pyr, tree=tree, rooms=rooms, _progress=prog)
+    return RoomsResult(plan=plan, pyramid=pyr, rooms=rooms, _tree=tree, _progress=prog)

@@ -253,7 +253,7 @@ def _with_openings(pyramid, method, options, pixel_size):
     tree = component_tree(pyr)
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
-    labels = _openings.fill_from_neighbours(r.labels, pyramid.free)
+    labels = _openings.fill_from_neighbours(r.labels, pyramid.free, *_openings.virtual_walls(chords))
     return replace(r, labels=labels, area=_areas(labels, r.count))
 
 
