@@ -6,7 +6,8 @@ pixels (0) around it, which is exactly the brief's rule that the image edge
 counts as blocked, and which lets every neighbour access go without a bounds
 check.  Flat indices below are indices into the padded array.  Neighbour
 codes 0..7 are N, NE, E, SE, S, SW, W, NW; code 8 marks a pixel without a
-strictly higher neighbour and 9 a blocked pixel.
+strictly higher neighbour, 9 a blocked pixel and 10 a kernel pixel once its
+kernel is labelled.
 
 Everything is compiled once by numba and cached on disk, so later processes
 start warm.
@@ -22,6 +23,7 @@ _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
 FLAT = 8
 BLOCKED = 9
+KERNEL = 10
 
 
 @_jit
@@ -76,9 +78,18 @@ def _correct_across(h, src, stop, step):
         r += step
 
 
-@_pjit
 def chessboard_height(fp, nstrips):
-    """Chessboard distance to the nearest blocked pixel, on a padded mask.
+    """Chessboard distance to the nearest blocked pixel, on a padded mask (int32).
+
+    See :func:`_chessboard_height`; the result is allocated by numpy (see
+    :func:`kernel_basins`).
+    """
+    return _chessboard_height(fp, nstrips, np.zeros(fp.shape, dtype=np.int32))
+
+
+@_pjit
+def _chessboard_height(fp, nstrips, h):
+    """Chessboard distance to the nearest blocked pixel, on a padded mask, into zeroed ``h``.
 
     Two raster passes of the 3x3 chamfer mask with unit weights, which is
     exact for the chessboard metric.  Each row is done as a vectorisable
@@ -91,7 +102,6 @@ def chessboard_height(fp, nstrips):
     across the cut, so they add little.
     """
     rows, cols = fp.shape
-    h = np.zeros((rows, cols), dtype=np.int32)
     n = rows - 2
     s = max(1, min(nstrips, n // 64))
     for i in nb.prange(s):
@@ -135,69 +145,102 @@ def degree(fp):
     return deg
 
 
-@_pjit
-def _ascent(hp):
-    """Ascent direction codes, a zeroed label array and the flat pixels.
+@_jit
+def _code_row(up, mid, down, out):
+    """Ascent codes of the inner pixels of one row; returns how many are flat.
 
-    The code of a free pixel is the direction of its highest strictly higher
-    neighbour (the first on ties).  Chessboard heights of neighbours differ
-    by at most one, so that is the first neighbour of height ``h + 1``.
-    Pixels without one (``FLAT``) are listed in scan order.
+    ``up``, ``mid`` and ``down`` are the height rows above, at and below the
+    row, ``out`` its code row.  Chessboard heights of neighbours differ by at
+    most one, so the highest strictly higher neighbour is the first one in
+    code order that is higher at all: the selects below go from the last
+    code to the first.  Contiguous views indexed from 0 make the loop free
+    of branches and index checks, which the compiler vectorises.
+    """
+    n = mid.shape[0] - 2
+    uw = up[0:n]
+    un = up[1:n + 1]
+    ue = up[2:n + 2]
+    mw = mid[0:n]
+    mc = mid[1:n + 1]
+    me = mid[2:n + 2]
+    dw = down[0:n]
+    dn = down[1:n + 1]
+    de = down[2:n + 2]
+    o = out[1:n + 1]
+    cnt = 0
+    for j in range(n):
+        v = mc[j]
+        k = np.uint8(FLAT)
+        k = np.uint8(7) if uw[j] > v else k
+        k = np.uint8(6) if mw[j] > v else k
+        k = np.uint8(5) if dw[j] > v else k
+        k = np.uint8(4) if dn[j] > v else k
+        k = np.uint8(3) if de[j] > v else k
+        k = np.uint8(2) if me[j] > v else k
+        k = np.uint8(1) if ue[j] > v else k
+        k = np.uint8(0) if un[j] > v else k
+        k = np.uint8(BLOCKED) if v == 0 else k
+        o[j] = k
+        cnt += k == FLAT
+    return cnt
+
+
+@_jit
+def _count_flat(codes):
+    n = 0
+    for j in range(codes.shape[0]):
+        n += codes[j] == FLAT
+    return n
+
+
+_SCAN = 32  # columns per block when the flat pixels of a row are collected
+
+
+@_pjit
+def _ascent(hp, code, labels):
+    """Fill the ascent direction codes; return the flat pixels.
+
+    ``code`` (uint8) and ``labels`` (int32, zeroed; left zeroed) are flat
+    arrays of ``hp.size`` entries.  The code of a free pixel is the
+    direction of its highest strictly higher neighbour (the first on ties);
+    pixels without one (``FLAT``) are listed in scan order.  A row is coded
+    by :func:`_code_row`; its flat pixels are then picked from the blocks of
+    ``_SCAN`` codes that hold any, and their columns kept at the start of
+    the label row until all rows are counted.
     """
     rows, cols = hp.shape
-    hf = hp.ravel()
-    code = np.empty(rows * cols, dtype=np.uint8)
-    labels = np.empty(rows * cols, dtype=np.int32)
+    code2 = code.reshape(rows, cols)
+    labels2 = labels.reshape(rows, cols)
     nflat = np.zeros(rows, dtype=np.int64)
     for r in nb.prange(rows):
-        base = r * cols
-        labels[base:base + cols] = 0
+        lrow = labels2[r]
+        crow = code2[r]
         if r == 0 or r == rows - 1:
-            code[base:base + cols] = BLOCKED
+            crow[:] = BLOCKED
             continue
-        code[base] = BLOCKED
-        code[base + cols - 1] = BLOCKED
+        crow[0] = BLOCKED
+        crow[cols - 1] = BLOCKED
         m = 0
-        for c in range(1, cols - 1):
-            i = base + c
-            v = hf[i]
-            # the neighbours in code order N, NE, E, SE, S, SW, W, NW
-            if v == 0:
-                k = BLOCKED
-            elif hf[i - cols] > v:
-                k = 0
-            elif hf[i - cols + 1] > v:
-                k = 1
-            elif hf[i + 1] > v:
-                k = 2
-            elif hf[i + cols + 1] > v:
-                k = 3
-            elif hf[i + cols] > v:
-                k = 4
-            elif hf[i + cols - 1] > v:
-                k = 5
-            elif hf[i - 1] > v:
-                k = 6
-            elif hf[i - cols - 1] > v:
-                k = 7
-            else:
-                k = FLAT
-                m += 1
-            code[i] = k
+        if _code_row(hp[r - 1], hp[r], hp[r + 1], crow):
+            for b0 in range(1, cols - 1, _SCAN):
+                b1 = min(b0 + _SCAN, cols - 1)
+                if _count_flat(crow[b0:b1]):
+                    for c in range(b0, b1):
+                        if crow[c] == FLAT:
+                            lrow[m] = c
+                            m += 1
         nflat[r] = m
     start = np.zeros(rows + 1, dtype=np.int64)
     for r in range(rows):
         start[r + 1] = start[r] + nflat[r]
     flat = np.empty(start[rows], dtype=np.int64)
     for r in nb.prange(rows):
-        if nflat[r] == 0:
-            continue
+        base = r * cols
         j = start[r]
-        for c in range(cols):
-            if code[r * cols + c] == FLAT:
-                flat[j] = r * cols + c
-                j += 1
-    return code, labels, flat
+        for t in range(nflat[r]):
+            flat[j + t] = base + labels[base + t]
+            labels[base + t] = 0
+    return flat
 
 
 def kernel_basins(hp):
@@ -215,9 +258,15 @@ def kernel_basins(hp):
     kernel_rep : (K, 2) int64, padded (row, col) of the kernel pixel nearest its centroid
     """
     rows, cols = hp.shape
-    code, labels, flat = _ascent(hp)
+    # allocated by numpy rather than inside the compiled code: numpy asks the
+    # kernel for huge pages for large arrays, which makes touching them for
+    # the first time several times cheaper than with 4 KiB pages; np.zeros
+    # takes fresh pages from calloc, which come zeroed at no extra cost
+    code = np.empty(rows * cols, dtype=np.uint8)
+    labels = np.zeros(rows * cols, dtype=np.int32)
+    flat = _ascent(hp, code, labels)
     kh, ks, kr = _label_kernels(hp, code, labels, flat)
-    _follow_chains(code, labels, cols)
+    _follow_chains(code, labels, cols, nb.get_num_threads())
     return labels.reshape(rows, cols), kh, ks, kr
 
 
@@ -227,7 +276,7 @@ def _plateau_exits(hf, code, flat, off):
     nflat = flat.shape[0]
     seed = np.full(nflat, 255, dtype=np.uint8)
     for j in nb.prange(nflat):
-        i = flat[j]
+        i = np.uint64(flat[j])
         v = hf[i]
         for k in range(8):
             q = i + off[k]
@@ -239,12 +288,18 @@ def _plateau_exits(hf, code, flat, off):
 
 @_jit
 def _label_kernels(hp, code, labels, flat):
-    """Resolve plateaus with exits (BFS from the exits) and label the rest as kernels."""
+    """Resolve plateaus with exits (BFS from the exits) and label the rest as kernels.
+
+    Two adjacent pixels without a strictly higher neighbour have the same
+    height, so the searches below need not compare heights.  Kernel pixels
+    get the code ``KERNEL``.  Indices are unsigned (see
+    :func:`_follow_chains`).
+    """
     rows, cols = hp.shape
     hf = hp.ravel()
-    off = _offsets(cols)
+    off = _offsets(cols).astype(np.uint64)
     nflat = flat.shape[0]
-    queue = np.empty(nflat, dtype=np.int64)
+    queue = np.empty(nflat, dtype=np.uint64)
     seed = _plateau_exits(hf, code, flat, off)
     head = 0
     tail = 0
@@ -256,10 +311,9 @@ def _label_kernels(hp, code, labels, flat):
     while head < tail:
         i = queue[head]
         head += 1
-        v = hf[i]
         for k in range(8):
             q = i + off[k]
-            if code[q] == FLAT and hf[q] == v:
+            if code[q] == FLAT:
                 code[q] = (k + 4) % 8  # points back at i
                 queue[tail] = q
                 tail += 1
@@ -267,48 +321,56 @@ def _label_kernels(hp, code, labels, flat):
     kstart = np.empty(nflat + 1, dtype=np.int64)
     tail = 0
     for j in range(nflat):
-        i0 = flat[j]
-        if code[i0] != FLAT or labels[i0] != 0:
+        i0 = np.uint64(flat[j])
+        if code[i0] != FLAT:
             continue
         nk += 1
         kstart[nk - 1] = tail
-        labels[i0] = nk
+        code[i0] = KERNEL
         queue[tail] = i0
         tail += 1
         head = tail - 1
-        v = hf[i0]
         while head < tail:
             i = queue[head]
             head += 1
+            labels[i] = nk
             for k in range(8):
                 q = i + off[k]
-                if code[q] == FLAT and labels[q] == 0 and hf[q] == v:
-                    labels[q] = nk
+                if code[q] == FLAT:
+                    code[q] = KERNEL
                     queue[tail] = q
                     tail += 1
     kstart[nk] = tail
     kernel_height = np.empty(nk, dtype=np.int32)
     kernel_size = np.empty(nk, dtype=np.int64)
     kernel_rep = np.empty((nk, 2), dtype=np.int64)
+    # (row, col) of the kernel pixels in search order, one division each
+    pr = np.empty(tail, dtype=np.int64)
+    pc = np.empty(tail, dtype=np.int64)
+    ucols = np.uint64(cols)
+    for t in range(tail):
+        r = queue[t] // ucols
+        pr[t] = r
+        pc[t] = queue[t] - r * ucols
     for a in range(nk):
         s = kstart[a]
         e = kstart[a + 1]
         sr = 0.0
         sc = 0.0
         for t in range(s, e):
-            sr += queue[t] // cols
-            sc += queue[t] % cols
+            sr += pr[t]
+            sc += pc[t]
         mr = sr / (e - s)
         mc = sc / (e - s)
         best = 1e300
-        arg = queue[s]
+        arg = s
         for t in range(s, e):
-            d = (queue[t] // cols - mr) ** 2 + (queue[t] % cols - mc) ** 2
+            d = (pr[t] - mr) ** 2 + (pc[t] - mc) ** 2
             if d < best:
                 best = d
-                arg = queue[t]
-        kernel_rep[a, 0] = arg // cols
-        kernel_rep[a, 1] = arg % cols
+                arg = t
+        kernel_rep[a, 0] = pr[arg]
+        kernel_rep[a, 1] = pc[arg]
         kernel_height[a] = hf[queue[s]]
         kernel_size[a] = e - s
     return kernel_height, kernel_size, kernel_rep
@@ -318,31 +380,55 @@ _CHAIN = 4096  # ascent steps remembered per chain; longer chains are walked twi
 
 
 @_pjit
-def _follow_chains(code, labels, cols):
+def _follow_chains(code, labels, cols, nstrips):
     """Give every unlabelled free pixel the label at the end of its ascent chain.
 
-    The walk remembers the pixels it passes (up to ``_CHAIN`` of them; a
-    longer chain is walked a second time to write its label), and later
-    chains stop at the first labelled pixel.  Rows are shared out between
-    threads; two threads may walk into the same chain, but they then write
-    the same label, so the result is the same.
+    The inner rows are cut into ``nstrips`` strips, done in parallel.  A
+    forward pass over a strip gives each pixel the label of its ascent
+    neighbour where that is already known (which settles most pixels whose
+    chain goes up or left); a backward pass then walks the chain of every
+    pixel still unlabelled.  The walk remembers the pixels it passes (up to
+    ``_CHAIN`` of them; a longer chain is walked a second time to write its
+    label), and later walks stop at the first labelled pixel.  Two threads
+    may walk into the same chain, but they then write the same label, so the
+    result is the same.  Indices are unsigned (the offsets wrap around
+    modulo 2**64), which spares the compiled code its checks for negative
+    indices.
     """
-    off = _offsets(cols)
-    n = labels.shape[0]
-    rows = n // cols
-    for r in nb.prange(rows):
-        stack = np.empty(_CHAIN, dtype=np.int64)
-        for i0 in range(r * cols, (r + 1) * cols):
-            if labels[i0] != 0 or code[i0] == BLOCKED:
+    off = _offsets(cols).astype(np.uint64)
+    rows = labels.shape[0] // cols
+    n = rows - 2
+    s = max(1, min(nstrips, n))
+    for t in nb.prange(s):
+        a = np.uint64((1 + (n * t) // s) * cols)
+        b = np.uint64((1 + (n * (t + 1)) // s) * cols)
+        stack = np.empty(_CHAIN, dtype=np.uint64)
+        for i0 in range(a, b):
+            k = code[i0]
+            if k >= FLAT or labels[i0] != 0:
                 continue
-            i = i0
-            m = 0
-            while labels[i] == 0:
+            lab = labels[i0 + off[k]]
+            if lab != 0:
+                labels[i0] = lab
+        for j0 in range(b - a):
+            i0 = b - np.uint64(1) - j0
+            k = code[i0]
+            # blocked and kernel pixels (codes above FLAT) need nothing
+            if k >= FLAT or labels[i0] != 0:
+                continue
+            i = i0 + off[k]
+            lab = labels[i]
+            if lab != 0:
+                labels[i0] = lab
+                continue
+            stack[0] = i0
+            m = 1
+            while lab == 0:
                 if m < _CHAIN:
                     stack[m] = i
                 m += 1
                 i = i + off[code[i]]
-            lab = labels[i]
+                lab = labels[i]
             if m <= _CHAIN:
                 for j in range(m):
                     labels[stack[j]] = lab
@@ -777,11 +863,17 @@ def door_lines(fp, cy, cx, start, nangles):
     return ends
 
 
-@_pjit
 def relabel(labels, lut):
-    """``lut[labels]`` for a 2-D label array, in parallel over rows."""
+    """``lut[labels]`` for a 2-D label array, in parallel over rows.
+
+    The result is allocated by numpy (see :func:`kernel_basins`).
+    """
+    return _relabel(labels, lut, np.empty(labels.shape, dtype=lut.dtype))
+
+
+@_pjit
+def _relabel(labels, lut, out):
     rows, cols = labels.shape
-    out = np.empty((rows, cols), dtype=lut.dtype)
     for r in nb.prange(rows):
         for c in range(cols):
             out[r, c] = lut[labels[r, c]]
