@@ -2,7 +2,10 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
+from hypothesis.extra.numpy import arrays
 
+import naive
 from indoortopo import _openings, rooms
 from indoortopo.errors import ArgumentError
 
@@ -115,3 +118,28 @@ def test_cli_rooms_with_openings(tmp_path, capsys):
     assert not out.exists()
     assert main(["rooms", str(plan), "-o", str(out), "--openings", "--pixel-size", "0.05", "-q"]) == 0
     assert len(gpd.read_file(out, layer="rooms")) == 5
+
+
+def test_virtual_walls_leave_the_middle_open():
+    # a row chord of 12 px (columns 3..14) keeps 3 px open around its middle column 8;
+    # a column chord of 4 px keeps 1 px
+    rr, cc = _openings.virtual_walls(np.array([[0, 5, 3, 14], [1, 7, 20, 23]]))
+    assert rr.tolist() == [5] * 9 + [20, 22, 23]
+    assert cc.tolist() == [3, 4, 5, 6, 10, 11, 12, 13, 14] + [7, 7, 7]
+    assert [a.size for a in _openings.virtual_walls(np.empty((0, 4), np.int64))] == [0, 0]
+
+
+@settings(max_examples=100, deadline=None)
+@given(arrays(bool, st.tuples(st.integers(1, 16), st.integers(1, 16))), st.data())
+def test_lowered_heights_equal_the_cut_plans(free, data):
+    from indoortopo.pyramid import contraction_pyramid
+
+    if not free.any():
+        return
+    rows, cols = np.nonzero(free)
+    pick = data.draw(st.lists(st.integers(0, rows.size - 1), max_size=6, unique=True))
+    rr, cc = rows[pick].astype(np.int64), cols[pick].astype(np.int64)
+    cut = free.copy()
+    cut[rr, cc] = False
+    got = _openings.lower_heights(contraction_pyramid(free)._padded, rr, cc)
+    np.testing.assert_array_equal(got[1:-1, 1:-1], naive.height(cut))

@@ -28,10 +28,9 @@ _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
 
 @_pjit
-def _short_rows_and_columns(free, limit):
-    """Blocked pixels whose runs along the row and the column are at most ``limit`` and off the edge."""
+def _short_rows_and_columns(free, limit, cand):
+    """Mark in ``cand`` the blocked pixels whose row and column runs are at most ``limit`` and off the edge."""
     rows, cols = free.shape
-    cand = np.zeros((rows, cols), dtype=np.bool_)
     for r in nb.prange(rows):
         c = 0
         while c < cols:
@@ -57,7 +56,6 @@ def _short_rows_and_columns(free, limit):
                 if a < r and (a == 0 or r == rows or r - a > limit):
                     for y in range(a, r):
                         cand[y, c] = False
-    return cand
 
 
 @_jit
@@ -93,11 +91,14 @@ def _short_diagonals(free, cand, limit):
 
 
 @_jit
-def _assign(labels, cand, seeds_r, seeds_c, extent):
-    """Give each piece of ``cand`` that spans less than ``extent`` and touches one room that room's label."""
+def _assign(labels, out, seen, seeds_r, seeds_c, extent, added):
+    """Label in ``out`` each piece of ``seen`` that spans less than ``extent`` and touches one room.
+
+    ``out`` starts as a copy of ``labels``, ``seen`` as the candidates (it is
+    cleared as the pieces are searched); ``added[room]`` counts the pixels
+    each room gains.
+    """
     rows, cols = labels.shape
-    out = labels.copy()
-    seen = cand.copy()  # True: a candidate not yet reached
     n = seeds_r.shape[0]
     qr = np.empty(n, dtype=np.int64)
     qc = np.empty(n, dtype=np.int64)
@@ -131,12 +132,12 @@ def _assign(labels, cand, seeds_r, seeds_c, extent):
                         qc[tail] = xx
                         tail += 1
         if rooms_seen == 1 and rmax - rmin < extent and cmax - cmin < extent:
+            added[room] += tail
             for k in range(tail):
                 out[qr[k], qc[k]] = room
-    return out
 
 
-def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M):
+def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M, count=None):
     """Room labels with the furniture of each room labelled as the room (see the module notes).
 
     Parameters
@@ -146,11 +147,15 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     free : ndarray of bool, shape (rows, cols)
     pixel_size : float
         Side of a pixel in metres.
+    count : int, optional
+        Number of rooms ``n`` (labels 1..n): also return the pixels each gains.
 
     Returns
     -------
     ndarray of int32, shape (rows, cols)
         ``labels`` with the furniture pixels labelled; ``labels`` is not changed.
+    added : ndarray of int64, shape (n,)
+        Only with ``count``: the furniture pixels each room gains.
 
     Examples
     --------
@@ -166,8 +171,13 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     ([[1, 1], [1, 1]], 0, 0)
     """
     limit = max(1, int(round(run_m / pixel_size)))
-    cand = _short_rows_and_columns(free, limit)
+    cand = np.zeros(free.shape, dtype=bool)
+    _short_rows_and_columns(free, limit, cand)
     seeds_r, seeds_c = _short_diagonals(free, cand, limit)
-    if seeds_r.size == 0:
-        return labels
-    return _assign(labels, cand, seeds_r, seeds_c, max(1, int(round(extent_m / pixel_size))))
+    n = int(labels.max()) if count is None else count
+    added = np.zeros(n + 1, dtype=np.int64)
+    if seeds_r.size:
+        out = labels.copy()
+        _assign(labels, out, cand, seeds_r, seeds_c, max(1, int(round(extent_m / pixel_size))), added)
+        labels = out
+    return labels if count is None else (labels, added[1:])

@@ -35,7 +35,7 @@ kept (the one across the opening, not those slanting into the jambs).
 import numba as nb
 import numpy as np
 
-from .clean import _BIG, _small_kernel
+from .clean import _BIG, _small_state
 
 __all__ = []
 
@@ -147,18 +147,25 @@ def _consider(free, state, v, line, x1, x2, lmin, lmax, reach, depth, beyond, fr
         count[line] += 1
 
 
-@_pjit
 def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
-    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel.
+    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel."""
+    nlines, npos = free.shape[::-1] if v else free.shape
+    found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
+    count = np.zeros(nlines, dtype=np.int64)
+    _find_chords(free, state, v, lmin, lmax, reach, depth, beyond, front, found, count)
+    line = np.repeat(np.arange(nlines, dtype=np.int64), count)
+    slot = np.arange(line.size) - np.repeat(np.cumsum(count) - count, count)
+    return np.c_[line, found[line, slot]]
+
+
+@_pjit
+def _find_chords(free, state, v, lmin, lmax, reach, depth, beyond, front, found, count):
+    """Record the accepted chords of every line in ``found`` and ``count`` (see :func:`_chords`).
 
     ``state`` marks the walls (``_BIG``).  Columns are scanned in blocks of
     64, row by row, so that memory is read in order.
     """
     rows, cols = free.shape
-    nlines, npos = (cols, rows) if v else (rows, cols)
-    kmax = npos // max(lmin, 1) + 1
-    found = np.zeros((nlines, kmax, 2), dtype=np.int64)
-    count = np.zeros(nlines, dtype=np.int64)
     if not v:
         for y in nb.prange(rows):
             x = 0
@@ -185,18 +192,6 @@ def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
                         _consider(free, state, v, c, start[c - c0], y - 1, lmin, lmax, reach, depth, beyond,
                                   front, found, count)
                         start[c - c0] = -1
-    total = 0
-    for y in range(nlines):
-        total += count[y]
-    out = np.empty((total, 3), dtype=np.int64)
-    j = 0
-    for y in range(nlines):
-        for k in range(count[y]):
-            out[j, 0] = y
-            out[j, 1] = found[y, k, 0]
-            out[j, 2] = found[y, k, 1]
-            j += 1
-    return out
 
 
 @_jit
@@ -245,7 +240,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     reach = max(1, int(round(reach_m / pixel_size)))
     # walls: blocked components that touch the image edge or have at least wall_area_m2
     min_pixels = max(1, int(round(wall_area_m2 / pixel_size ** 2)))
-    state = _small_kernel(free, False, min_pixels - 1, True)
+    state = _small_state(free, False, min_pixels - 1, True)
     parts = []
     for vertical in (False, True):
         ch = _chords(free, state, vertical, lmin, lmax, reach, depth, BEYOND, FRONT)
@@ -262,30 +257,69 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
 def virtual_walls(chords):
     """(row, col) of the pixels that :func:`cut_openings` blocks: ndarrays of int64, shape (m,).
 
-    Each chord keeps ``GAP`` of its length open in its middle.
+    Each chord keeps ``GAP`` of its length (at least one pixel) open in its middle.
     """
-    rows, cols = [], []
-    for vertical, line, a, b in chords.tolist():
-        gap = max(1, int((b - a + 1) * GAP))
-        mid = (a + b) // 2
-        idx = np.arange(a, b + 1)
-        idx = idx[np.abs(idx - mid) > gap // 2]
-        rows.append(idx if vertical else np.full(idx.size, line))
-        cols.append(np.full(idx.size, line) if vertical else idx)
-    if not rows:
-        return np.empty(0, np.int64), np.empty(0, np.int64)
-    return np.concatenate(rows).astype(np.int64), np.concatenate(cols).astype(np.int64)
+    vertical, line, a, b = (np.asarray(chords, dtype=np.int64).reshape(-1, 4).T)
+    n = b - a + 1
+    gap = np.maximum(1, (n * GAP).astype(np.int64))
+    owner = np.repeat(np.arange(n.size), n)
+    pos = np.arange(owner.size) - np.repeat(np.cumsum(n) - n, n) + a[owner]  # a..b of each chord
+    keep = np.abs(pos - ((a + b) // 2)[owner]) > (gap // 2)[owner]
+    owner, pos = owner[keep], pos[keep]
+    v = vertical[owner].astype(bool)
+    return np.where(v, pos, line[owner]), np.where(v, line[owner], pos)
+
+
+def lower_heights(hp, rr, cc):
+    """Padded heights of the plan with the pixels ``(rr, cc)`` blocked, from the plan's own ``hp``.
+
+    A breadth-first search from the new blocked pixels lowers each height
+    to its chessboard distance from them where that is lower.  Heights are
+    1-Lipschitz, so the search stops where it no longer lowers anything: the
+    cost is the area the cut changes (besides one copy of the heights).
+    """
+    out = hp.copy()
+    _lower(out, rr, cc)
+    return out
+
+
+@_jit
+def _lower(out, rr, cc):
+    n = rr.shape[0]
+    qr = np.empty(max(64, 8 * n), dtype=np.int64)
+    qc = np.empty_like(qr)
+    tail = 0
+    for j in range(n):
+        out[rr[j] + 1, cc[j] + 1] = 0
+        qr[tail] = rr[j] + 1
+        qc[tail] = cc[j] + 1
+        tail += 1
+    head = 0
+    while head < tail:
+        y = qr[head]
+        x = qc[head]
+        head += 1
+        d = out[y, x] + 1
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if out[y + dy, x + dx] > d:
+                    out[y + dy, x + dx] = d
+                    if tail == qr.shape[0]:
+                        qr = np.concatenate((qr, np.empty_like(qr)))
+                        qc = np.concatenate((qc, np.empty_like(qc)))
+                    qr[tail] = y + dy
+                    qc[tail] = x + dx
+                    tail += 1
 
 
 @_jit
 def fill_from_neighbours(labels, free, rr, cc):
-    """Give the pixels ``(rr, cc)`` (the virtual walls) the label of a labelled free 8-neighbour.
+    """Give the pixels ``(rr, cc)`` (the virtual walls) the label of a labelled free 8-neighbour, in place.
 
     Pixels with no labelled neighbour yet wait for a later round, so a wall
     several pixels thick is filled from its sides inwards.
     """
     rows, cols = labels.shape
-    out = labels.copy()
     todo = np.ones(rr.shape[0], dtype=np.bool_)
     changed = True
     while changed:
@@ -293,7 +327,7 @@ def fill_from_neighbours(labels, free, rr, cc):
         for j in range(rr.shape[0]):
             r = rr[j]
             c = cc[j]
-            if not todo[j] or not free[r, c] or out[r, c] != 0:
+            if not todo[j] or not free[r, c] or labels[r, c] != 0:
                 todo[j] = False
                 continue
             best = 0
@@ -301,13 +335,12 @@ def fill_from_neighbours(labels, free, rr, cc):
                 for dc in (-1, 0, 1):
                     y = r + dr
                     x = c + dc
-                    if 0 <= y < rows and 0 <= x < cols and out[y, x] != 0 and free[y, x]:
-                        best = out[y, x]
+                    if 0 <= y < rows and 0 <= x < cols and labels[y, x] != 0 and free[y, x]:
+                        best = labels[y, x]
                         break
                 if best:
                     break
             if best:
-                out[r, c] = best
+                labels[r, c] = best
                 todo[j] = False
                 changed = True
-    return out

@@ -71,7 +71,18 @@ def _small_components(mask, max_pixels, *, keep_edge, value=True):
         if keep_edge:
             small[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
         return small[lab]
-    return _small_kernel(mask, bool(value), limit, keep_edge) == _SMALL
+    return _small_state(mask, bool(value), limit, keep_edge) == _SMALL
+
+
+def _small_state(mask, value, limit, keep_edge):
+    """Per pixel of ``mask``: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (a uint8 array).
+
+    The array is allocated by numpy (large allocations get huge pages there,
+    so the first touch is several times cheaper than from compiled code).
+    """
+    state = np.zeros(mask.shape, dtype=np.uint8)
+    _small_kernel(mask, value, limit, keep_edge, state)
+    return state
 
 
 _SEARCH_LIMIT = 1 << 20
@@ -81,8 +92,8 @@ _BIG = 3
 
 
 @nb.njit(cache=True, nogil=True)
-def _small_kernel(mask, value, limit, keep_edge):
-    """Per pixel: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (:func:`_small_components`).
+def _small_kernel(mask, value, limit, keep_edge, state):
+    """Fill ``state``: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (:func:`_small_components`).
 
     One row-major scan with a breadth-first search from each new component,
     abandoned as soon as it passes ``limit`` pixels (or the edge, with
@@ -93,7 +104,6 @@ def _small_kernel(mask, value, limit, keep_edge):
     labelling that must also count the large components.
     """
     rows, cols = mask.shape
-    state = np.zeros((rows, cols), dtype=np.uint8)
     qr = np.empty(limit + 9, dtype=np.int64)
     qc = np.empty(limit + 9, dtype=np.int64)
     for r in range(rows):
@@ -139,7 +149,6 @@ def _small_kernel(mask, value, limit, keep_edge):
             mark = _BIG if big else _SMALL
             for j in range(tail):
                 state[qr[j], qc[j]] = mark
-    return state
 
 
 def _speck_pixels(pixel_size, max_area_m2):

@@ -208,9 +208,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furnitu
     if furniture:
         from ._furniture import assign_furniture
 
-        labels = assign_furniture(r.labels, pyramid.free, pixel_size=size)
+        labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count)
         if labels is not r.labels:
-            r = replace(r, labels=labels, area=_areas(labels, r.count))
+            r = replace(r, labels=labels, area=r.area + added)
     return r
 
 
@@ -249,17 +249,18 @@ def _with_openings(pyramid, method, options, pixel_size):
     cut, chords = _openings.cut_openings(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:
         return None
-    pyr = contraction_pyramid(cut)
+    rr, cc = _openings.virtual_walls(chords)
+    mask = pyramid._mask.copy()
+    mask[rr + 1, cc + 1] = 0
+    padded = _openings.lower_heights(pyramid._padded, rr, cc)
+    pyr = Pyramid(free=cut, height=padded[1:-1, 1:-1], _padded=padded, _mask=mask)
     tree = component_tree(pyr)
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
-    labels = _openings.fill_from_neighbours(r.labels, pyramid.free, *_openings.virtual_walls(chords))
-    return replace(r, labels=labels, area=_areas(labels, r.count))
-
-
-def _areas(labels, n):
-    """Pixels of each room 1..n of a label raster: ndarray of int64, shape (n,)."""
-    return np.bincount(labels.ravel(), minlength=n + 1)[1:n + 1].astype(np.int64)
+    labels = r.labels  # the cut tree's own array, not shared with the caller
+    _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
+    area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
+    return replace(r, area=area.astype(np.int64))
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
