@@ -143,3 +143,19 @@ def test_lowered_heights_equal_the_cut_plans(free, data):
     cut[rr, cc] = False
     got = _openings.lower_heights(contraction_pyramid(free)._padded, rr, cc)
     np.testing.assert_array_equal(got[1:-1, 1:-1], naive.height(cut))
+
+
+@settings(max_examples=100, deadline=None)
+@given(arrays(bool, st.tuples(st.integers(1, 9), st.integers(1, 12))), st.data())
+def test_counts_from_prefix_sums_equal_direct_counts(free, data):
+    pre = _openings._prefix(free)
+    y = data.draw(st.integers(0, free.shape[0] - 1))
+    a = data.draw(st.integers(-3, free.shape[1] + 3))
+    b = data.draw(st.integers(-3, free.shape[1] + 3))
+    lo, hi = max(a, 0), min(b, free.shape[1])
+    assert _openings._all(pre, y, a, b) == (lo < hi and bool(free[y, lo:hi].all()))
+    if 0 <= a <= b <= free.shape[1]:
+        assert _openings._share(pre, y, a, b) == pytest.approx(free[y, a:b].sum() / max(b - a, 1))
+    t = np.empty(free.shape[::-1], dtype=bool)
+    _openings._transpose_into(free, t)
+    np.testing.assert_array_equal(t, free.T)

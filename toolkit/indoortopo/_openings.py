@@ -60,33 +60,45 @@ def _px(free, v, line, pos):
 
 
 @_jit
-def _all(free, v, y, a, b):
-    """All of line ``y``'s pixels a:b (clipped to the line) are free; an empty range is not."""
+def _all(pre, y, a, b):
+    """All of free[y, a:b] (clipped to the row) is free, from the row prefix sums; an empty range is not."""
     a = max(a, 0)
-    b = min(b, free.shape[0] if v else free.shape[1])
-    if a >= b:
-        return False
-    for x in range(a, b):
-        if not _px(free, v, y, x):
-            return False
-    return True
+    b = min(b, pre.shape[1] - 1)
+    return a < b and np.int64(pre[y, b]) - np.int64(pre[y, a]) == b - a
 
 
 @_jit
-def _share(free, v, y, a, b):
-    n = 0
-    for x in range(a, b):
-        n += _px(free, v, y, x)
-    return n / max(b - a, 1)
+def _share(pre, y, a, b):
+    return (np.int64(pre[y, b]) - np.int64(pre[y, a])) / max(b - a, 1)
 
 
-@_jit
-def _accept(free, v, y, x1, x2, reach, depth, beyond, front):
-    """Whether the run x1..x2 of line ``y`` (a row, or a column if ``v``) is a chord across an opening.
+@_pjit
+def _prefix_rows(free, pre):
+    rows, cols = free.shape
+    for r in nb.prange(rows):
+        n = 0
+        pre[r, 0] = 0
+        for c in range(cols):
+            n += free[r, c]
+            pre[r, c + 1] = n
 
-    See the module notes; "rows" below are the lines parallel to the chord.
+
+def _prefix(free):
+    """Free pixels before each position of every row: shape (rows, cols + 1).
+
+    Counting a chord's neighbourhood then costs two reads per line instead
+    of one per pixel.
     """
-    rows = free.shape[1] if v else free.shape[0]
+    rows, cols = free.shape
+    pre = np.empty((rows, cols + 1), dtype=np.uint16 if cols < 65535 else np.int32)
+    _prefix_rows(free, pre)
+    return pre
+
+
+@_jit
+def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
+    """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
+    rows = free.shape[0]
     n = x2 - x1 + 1
     for side in (-1, 1):
         ok = True
@@ -94,7 +106,7 @@ def _accept(free, v, y, x1, x2, reach, depth, beyond, front):
             ends = False
             for k in range(1, reach + 1):
                 yy = y + side * k
-                if 0 <= yy < rows and _px(free, v, yy, jx):
+                if 0 <= yy < rows and free[yy, jx]:
                     ends = True
                     break
             if not ends:
@@ -106,8 +118,8 @@ def _accept(free, v, y, x1, x2, reach, depth, beyond, front):
         wide = True
         for k in range(reach + 1, reach + 1 + max(1, int(front * n))):
             yy = y + side * k
-            if not (0 <= yy < rows and _all(free, v, yy, x1 - far, x1)
-                    and _all(free, v, yy, x2 + 1, x2 + 1 + far) and _share(free, v, yy, x1, x2 + 1) > 0.9):
+            if not (0 <= yy < rows and _all(pre, yy, x1 - far, x1)
+                    and _all(pre, yy, x2 + 1, x2 + 1 + far) and _share(pre, yy, x1, x2 + 1) > 0.9):
                 wide = False
                 break
         if not wide:
@@ -116,11 +128,11 @@ def _accept(free, v, y, x1, x2, reach, depth, beyond, front):
             y2 = y - side * d
             if not (0 <= y2 < rows):
                 break
-            if _share(free, v, y2, x1, x2 + 1) < 0.3:
+            if _share(pre, y2, x1, x2 + 1) < 0.3:
                 if d > depth * n:
                     return True
                 break
-            if _all(free, v, y2, x1 - reach, x1) and _all(free, v, y2, x2 + 1, x2 + 1 + reach):
+            if _all(pre, y2, x1 - reach, x1) and _all(pre, y2, x2 + 1, x2 + 1 + reach):
                 if d <= reach:
                     return True
                 break
@@ -132,66 +144,67 @@ def _is_wall(state, v, line, pos):
     return _px(state, v, line, pos) == _BIG
 
 
-@_jit
-def _consider(free, state, v, line, x1, x2, lmin, lmax, reach, depth, beyond, front, found, count):
-    """Record the free run x1..x2 of ``line`` in ``found`` if it is an accepted chord."""
-    npos = free.shape[0] if v else free.shape[1]
-    n = x2 - x1 + 1
-    if n < lmin or n > lmax or x1 == 0 or x2 == npos - 1:
-        return
-    if not (_is_wall(state, v, line, x1 - 1) and _is_wall(state, v, line, x2 + 1)):
-        return
-    if count[line] < found.shape[1] and _accept(free, v, line, x1, x2, reach, depth, beyond, front):
-        found[line, count[line], 0] = x1
-        found[line, count[line], 1] = x2
-        count[line] += 1
+@_pjit
+def _transpose_into(a, out):
+    """``out[:] = a.T`` in 64 x 64 tiles (numpy's copy of ``a.T`` walks one side by columns)."""
+    rows, cols = a.shape
+    tile = 64
+    for bi in nb.prange((rows + tile - 1) // tile):
+        r0 = bi * tile
+        r1 = min(r0 + tile, rows)
+        for c0 in range(0, cols, tile):
+            c1 = min(c0 + tile, cols)
+            for r in range(r0, r1):
+                for c in range(c0, c1):
+                    out[c, r] = a[r, c]
 
 
 def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
-    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel."""
-    nlines, npos = free.shape[::-1] if v else free.shape
+    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel.
+
+    Columns are searched as the rows of the transposed mask, so that memory
+    is read in order; ``state`` (the walls, ``_BIG``) is only read at the
+    chords' ends and stays as it is.
+    """
+    f = free
+    if v:
+        f = np.empty(free.shape[::-1], dtype=free.dtype)
+        _transpose_into(free, f)
+    nlines, npos = f.shape
     found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
     count = np.zeros(nlines, dtype=np.int64)
-    _find_chords(free, state, v, lmin, lmax, reach, depth, beyond, front, found, count)
+    _find_chords(f, _prefix(f), state, v, lmin, lmax, reach, depth, beyond, front, found, count)
     line = np.repeat(np.arange(nlines, dtype=np.int64), count)
     slot = np.arange(line.size) - np.repeat(np.cumsum(count) - count, count)
     return np.c_[line, found[line, slot]]
 
 
 @_pjit
-def _find_chords(free, state, v, lmin, lmax, reach, depth, beyond, front, found, count):
-    """Record the accepted chords of every line in ``found`` and ``count`` (see :func:`_chords`).
+def _find_chords(f, pre, state, t, lmin, lmax, reach, depth, beyond, front, found, count):
+    """Record the accepted chords of every row of ``f`` in ``found`` and ``count`` (see :func:`_chords`).
 
-    ``state`` marks the walls (``_BIG``).  Columns are scanned in blocks of
-    64, row by row, so that memory is read in order.
+    ``t``: ``f`` is the transposed plan, so the wall at ``f[y, x]`` is ``state[x, y]``.
     """
-    rows, cols = free.shape
-    if not v:
-        for y in nb.prange(rows):
-            x = 0
-            while x < cols:
-                if not free[y, x]:
-                    x += 1
-                    continue
-                x1 = x
-                while x < cols and free[y, x]:
-                    x += 1
-                _consider(free, state, v, y, x1, x - 1, lmin, lmax, reach, depth, beyond, front, found, count)
-    else:
-        block = 64
-        for bi in nb.prange((cols + block - 1) // block):
-            c0 = bi * block
-            c1 = min(c0 + block, cols)
-            start = np.full(c1 - c0, -1, dtype=np.int64)  # first free pixel of the open run per column
-            for y in range(rows + 1):
-                for c in range(c0, c1):
-                    if y < rows and free[y, c]:
-                        if start[c - c0] < 0:
-                            start[c - c0] = y
-                    elif start[c - c0] >= 0:
-                        _consider(free, state, v, c, start[c - c0], y - 1, lmin, lmax, reach, depth, beyond,
-                                  front, found, count)
-                        start[c - c0] = -1
+    rows, cols = f.shape
+    for y in nb.prange(rows):
+        x = 0
+        while x < cols:
+            if not f[y, x]:
+                x += 1
+                continue
+            x1 = x
+            while x < cols and f[y, x]:
+                x += 1
+            x2 = x - 1
+            n = x2 - x1 + 1
+            if n < lmin or n > lmax or x1 == 0 or x2 == cols - 1:
+                continue
+            if not (_is_wall(state, t, y, x1 - 1) and _is_wall(state, t, y, x2 + 1)):
+                continue
+            if count[y] < found.shape[1] and _accept(f, pre, y, x1, x2, reach, depth, beyond, front):
+                found[y, count[y], 0] = x1
+                found[y, count[y], 1] = x2
+                count[y] += 1
 
 
 @_jit
