@@ -13,10 +13,12 @@ pixels otherwise), because GeoPackage would otherwise label the layers
 
 import numpy as np
 import geopandas as gpd
-import rasterio.features
-from shapely.geometry import LineString, Point, shape
-from shapely.ops import unary_union
-from shapely.validation import make_valid
+import shapely
+from shapely.geometry import GeometryCollection, LineString, MultiPolygon, Point, Polygon
+
+from ._trace import trace_rings
+
+_SHAPELY2 = int(shapely.__version__.split(".")[0]) >= 2
 
 __all__ = ["local_crs", "LOCAL_METRE_CRS", "PIXEL_GRID_CRS", "room_layer", "door_layer", "adjacency_layer", "room_layers", "component_layer",
            "tree_layers", "pixel_to_map"]
@@ -52,16 +54,84 @@ def pixel_to_map(transform, rc):
 
 
 def _polygons(labels, count, transform):
-    """One (multi)polygon per label 1..count, from exact pixel outlines."""
+    """One (multi)polygon per label 1..count, from exact pixel outlines.
+
+    Parameters
+    ----------
+    labels : int (H, W)
+        Label raster; 0 (and anything outside 1..count) is background.
+    count : int
+        Number of labels.
+    transform : affine.Affine
+        Pixel corner to map transform (``transform * (col, row)``).
+
+    Returns
+    -------
+    list of shapely geometries
+        For label ``k`` at index ``k - 1``: a Polygon if its pixels form one
+        4-connected component, a MultiPolygon if several, an empty
+        GeometryCollection if it has no pixel.  Every geometry is valid.
+
+    Notes
+    -----
+    The outlines come from :func:`indoortopo._trace.trace_rings`, which walks
+    every boundary cycle of every 4-connected component along pixel edges
+    and keeps only corner vertices.  Each cycle knows its component and
+    whether it is the shell or a hole, so polygons are assembled without
+    unions, point-in-polygon tests or repairs.  Pinch vertices (two diagonal
+    pixels of a label, the other two of other labels) give two polygons
+    touching at a point when the diagonal pixels are in different components
+    (4-connectivity does not join them through the corner), and a shell and
+    a hole touching at a point when they are joined elsewhere, so every ring
+    is simple.  Shells are counter-clockwise and holes clockwise in map
+    coordinates.  The result covers exactly the same area as polygonising
+    with ``rasterio.features.shapes(connectivity=4)`` and dissolving per
+    label, with the same parts and holes.
+    """
+    lab = np.ascontiguousarray(labels, dtype=np.int32)
+    a, b, c, d, e, f = tuple(transform)[:6]
+    rows, cols, ring_ptr, ring_comp, ring_hole, comp_label = trace_rings(
+        lab, int(count), bool(a * e - b * d > 0))
+    xy = np.empty((rows.shape[0], 2))
+    xy[:, 0] = a * cols + b * rows + c
+    xy[:, 1] = d * cols + e * rows + f
+    order = np.lexsort((ring_hole, ring_comp))  # per component: the shell, then its holes
+    n_parts = np.bincount(comp_label, minlength=count + 1)
+    out = [GeometryCollection()] * count
+    if not ring_comp.size:
+        return out
+    if _SHAPELY2:
+        rings = shapely.linearrings(xy, indices=np.repeat(np.arange(ring_comp.shape[0]),
+                                                          np.diff(ring_ptr)))
+        polys = shapely.polygons(rings[order], indices=ring_comp[order])
+        for k in np.flatnonzero(n_parts[comp_label] == 1):
+            out[comp_label[k] - 1] = polys[k]
+        multi = np.flatnonzero(n_parts[comp_label] > 1)
+        if multi.size:
+            multi = multi[np.argsort(comp_label[multi], kind="stable")]
+            labs = comp_label[multi]
+            first = np.r_[True, labs[1:] != labs[:-1]]
+            mp = shapely.multipolygons(polys[multi], indices=np.cumsum(first) - 1)
+            for lab_k, g in zip(labs[first], mp):
+                out[lab_k - 1] = g
+        return out
+    shells = {}
+    holes = {}
+    for k in order:
+        ring = xy[ring_ptr[k]:ring_ptr[k + 1]]
+        if ring_hole[k]:
+            holes[ring_comp[k]].append(ring)
+        else:
+            shells[ring_comp[k]] = ring
+            holes[ring_comp[k]] = []
     parts = [[] for _ in range(count)]
-    lab = labels.astype(np.int32, copy=False)
-    for geom, value in rasterio.features.shapes(lab, mask=lab > 0, connectivity=4,
-                                                transform=transform):
-        parts[int(value) - 1].append(shape(geom))
-    out = []
-    for p in parts:
-        g = p[0] if len(p) == 1 else unary_union(p)
-        out.append(g if g.is_valid else make_valid(g))
+    for k, lab_k in enumerate(comp_label):
+        parts[lab_k - 1].append(Polygon(shells[k], holes[k]))
+    for i, p in enumerate(parts):
+        if len(p) == 1:
+            out[i] = p[0]
+        elif p:
+            out[i] = MultiPolygon(p)
     return out
 
 
