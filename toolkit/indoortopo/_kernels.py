@@ -15,6 +15,15 @@ start warm.
 
 import numba as nb
 import numpy as np
+try:  # an LLVM cttz intrinsic; numba keeps it outside its public API, so fall back to a loop
+    from numba.cpython.unsafe.numbers import trailing_zeros
+except ImportError:  # pragma: no cover - numba versions without it
+    @nb.njit(cache=True, nogil=True)
+    def trailing_zeros(w):
+        n = 0
+        while n < 64 and not (w >> np.uint64(n)) & np.uint64(1):
+            n += 1
+        return n
 
 __all__ = []
 
@@ -444,7 +453,8 @@ def basin_boundaries(lp, hp, counts):
     """Adjacent pixel pairs (8-neighbourhood) of a padded label array whose labels differ.
 
     ``counts[r]`` is the number of such pairs whose first pixel is in row r
-    (from :func:`level_histogram`).
+    (from :func:`_basin_tables`).  The pairs come in scan order of their
+    first pixel, then E, SW, S, SE.
 
     Returns
     -------
@@ -493,76 +503,306 @@ def basin_boundaries(lp, hp, counts):
     return a, b, level, p, q
 
 
-@_pjit
-def level_histogram(lp, hp, offset, nthreads):
-    """Pixel count and bounding box per (basin, height) entry of padded arrays.
+def basin_tables(lp, hp, offset, nthreads, cap=None):
+    """Pixel count and bounding box per (basin, height) entry, and the basin boundary pairs.
 
-    Entry ``offset[a - 1] + v - 1`` collects the pixels of basin ``a`` at
-    height ``v``.  Returns count (E,) and bbox (E, 4) as padded row0, col0,
-    row1, col1 (inclusive; empty entries keep count 0), and the number of
-    basin boundary pairs starting in each row (for :func:`basin_boundaries`).
-    Each thread fills its own band of rows; the bands are combined at the end.
+    One pass over padded labels ``lp`` and heights ``hp`` (see
+    :func:`_basin_tables`), each of ``nthreads`` threads on a band of rows
+    of its own.  Entry ``offset[a - 1] + v - 1`` collects the pixels of
+    basin ``a`` at height ``v``.  ``cap`` is the room for pairs per band
+    (by default 1/16 of a band's pixels, at least 1024); a band with more
+    pairs only counts them, and the pairs then come from a pass of their
+    own (:func:`basin_boundaries`).  The result does not depend on
+    ``nthreads`` or ``cap``.
+
+    Returns
+    -------
+    table : (5, E) int64
+        Per entry: pixel count, then the padded bounding box row0, col0,
+        row1, col1 (inclusive); empty entries have count 0 and a box that
+        holds nothing.
+    a, b : (m,) int32
+        The two labels of each adjacent pixel pair (8-neighbourhood) whose
+        labels differ, a < b; pairs in scan order of their first pixel,
+        then E, SW, S, SE, as in :func:`basin_boundaries`.
+    level : (m,) int32
+        min(h_p, h_q): the pair stays connected up to this height.
+    p, q : (m,) int64
+        Padded flat indices of the pixels in a and in b.
     """
     rows, cols = lp.shape
-    ne = offset[-1]
     nb_ = max(1, min(nthreads, rows - 2))
-    count = np.zeros((nb_, ne), dtype=np.int64)
-    bbox = np.empty((nb_, ne, 4), dtype=np.int64)
-    bbox[:, :, 0] = rows
-    bbox[:, :, 1] = cols
-    bbox[:, :, 2] = -1
-    bbox[:, :, 3] = -1
+    ne = offset[-1]
+    # per band, a table of its own and room for its pairs (allocated by
+    # numpy, see kernel_basins; pages never written cost nothing)
+    if cap is None:
+        cap = max(1024, (rows * cols) // (16 * nb_))
+    table = np.empty((nb_, 5, ne), dtype=np.int64)
+    buf = np.empty((nb_, 5, cap), dtype=np.int64)
+    counts = np.empty(rows, dtype=np.int64)
+    npair = np.zeros(nb_, dtype=np.int64)
+    _basin_tables(lp, hp, offset, table, buf, counts, npair)
+    if npair.max() > cap:
+        a, b, level, p, q = basin_boundaries(lp, hp, counts)
+    else:
+        total = int(npair.sum())
+        a = np.empty(total, dtype=lp.dtype)
+        b = np.empty(total, dtype=lp.dtype)
+        level = np.empty(total, dtype=hp.dtype)
+        p = np.empty(total, dtype=np.int64)
+        q = np.empty(total, dtype=np.int64)
+        _gather_pairs(buf, npair, a, b, level, p, q)
+    return _merge_tables(table), a, b, level, p, q
+
+
+@_jit
+def _gather_pairs(buf, npair, a, b, level, p, q):
+    """Copy the pairs of all bands, in band order, into ``a, b, level, p, q``."""
+    m = 0
+    for t in range(npair.shape[0]):
+        for j in range(npair[t]):
+            a[m] = buf[t, 0, j]
+            b[m] = buf[t, 1, j]
+            level[m] = buf[t, 2, j]
+            p[m] = buf[t, 3, j]
+            q[m] = buf[t, 4, j]
+            m += 1
+
+
+@_jit
+def _merge_tables(table):
+    nb_, _, ne = table.shape
+    out = table[0].copy()
+    for t in range(1, nb_):
+        for e in range(ne):
+            out[0, e] += table[t, 0, e]
+            out[1, e] = min(out[1, e], table[t, 1, e])
+            out[2, e] = min(out[2, e], table[t, 2, e])
+            out[3, e] = max(out[3, e], table[t, 3, e])
+            out[4, e] = max(out[4, e], table[t, 4, e])
+    return out
+
+
+@_jit
+def _count_pairs(lr, ln, kk):
+    """Boundary pairs of each inner pixel of a row with its forward neighbours E, SW, S, SE.
+
+    ``lr`` and ``ln`` are the label rows at and below the row; the counts go
+    to ``kk[1:cols - 1]`` (uint8) and their sum is returned.  Contiguous
+    views indexed from 0 make the loop branch-free, which the compiler
+    vectorises.
+    """
+    n = lr.shape[0] - 2
+    x_ = lr[1:n + 1]
+    e_ = lr[2:n + 2]
+    sw = ln[0:n]
+    s_ = ln[1:n + 1]
+    se = ln[2:n + 2]
+    o = kk[1:n + 1]
+    m = np.int32(0)
+    for j in range(n):
+        x = x_[j]
+        a1 = e_[j]
+        a2 = sw[j]
+        a3 = s_[j]
+        a4 = se[j]
+        k = np.int32((a1 != x) & (a1 != 0))
+        k += np.int32((a2 != x) & (a2 != 0))
+        k += np.int32((a3 != x) & (a3 != 0))
+        k += np.int32((a4 != x) & (a4 != 0))
+        k = k if x != 0 else np.int32(0)
+        o[j] = np.uint8(k)
+        m += k
+    return m
+
+
+@_jit
+def _segment_starts(lr, hr, flags):
+    """Mark in ``flags`` (uint8) the pixels of a row that start a segment (see :func:`_basin_tables`).
+
+    Pixel c (2 <= c <= cols - 2) starts one where its label differs from
+    that of c - 1, or where c - 1 does not start one and the steps of
+    height into c - 1 and into c differ; the caller marks pixels 1 and
+    cols - 1 (the right padding, an end marker).  Branch-free and
+    vectorised, like :func:`_code_row`.
+    """
+    n = lr.shape[0] - 3
+    l0 = lr[0:n]
+    l1 = lr[1:n + 1]
+    l2 = lr[2:n + 2]
+    h0 = hr[0:n]
+    h1 = hr[1:n + 1]
+    h2 = hr[2:n + 2]
+    f = flags[2:n + 2]
+    for j in range(n):
+        f[j] = (l2[j] != l1[j]) | ((l1[j] == l0[j]) & (h2[j] - h1[j] != h1[j] - h0[j]))
+
+
+@_pjit
+def _basin_tables(lp, hp, offset, table, buf, counts, npair):
+    """The pass behind :func:`basin_tables`, one band of rows per entry of ``table``.
+
+    A row is cut into segments of one label along which the height changes
+    by a constant step (-1, 0 or +1: chessboard heights of neighbours
+    differ by at most one; the step is 0 on plateaus and +-1 on the slopes
+    next to walls), whose starts are marked by :func:`_segment_starts` and
+    found eight at a time.  A plateau updates its entry once, a slope each
+    of its entries.  A slope that starts at the same column with the same
+    entries and length as one in the row above only adds a pixel to each
+    entry and moves its bottom row: its columns are in the boxes already.
+    Rows only grow within a band, so the top row of an entry is set by its
+    first pixel and its bottom row is the current row.  Boundary pairs are
+    counted per pixel (:func:`_count_pairs`) and collected from the words
+    of eight counts that hold any.  Indices into rows are unsigned where
+    that spares numba's checks for negative indices.
+    """
+    rows, cols = lp.shape
+    nb_ = table.shape[0]
+    cap = buf.shape[2]
     step = (rows - 2 + nb_ - 1) // nb_
-    pairs = np.zeros(rows, dtype=np.int64)
+    ucols = np.uint64(cols)
+    one = np.uint64(1)
+    three = np.uint64(3)
+    seven = np.uint64(7)
     for t in nb.prange(nb_):
-        cnt = count[t]
-        bb = bbox[t]
-        for r in range(1 + t * step, min(1 + (t + 1) * step, rows - 1)):
+        cnt = table[t, 0]
+        r0 = table[t, 1]
+        c0 = table[t, 2]
+        r1 = table[t, 3]
+        c1 = table[t, 4]
+        cnt[:] = 0
+        r0[:] = rows
+        c0[:] = cols
+        r1[:] = -1
+        c1[:] = -1
+        ba = buf[t, 0]
+        bb = buf[t, 1]
+        bl = buf[t, 2]
+        bp = buf[t, 3]
+        bq = buf[t, 4]
+        # segment start flags, read as 64-bit words; padded to whole words
+        fw = np.zeros(cols // 8 + 2, dtype=np.uint64)
+        flags = fw.view(np.uint8)
+        # pair counts of the row, also read as words
+        nkw = (cols + 7) // 8
+        kw = np.zeros(nkw, dtype=np.uint64)
+        kk = kw.view(np.uint8)
+        # the slopes of the row above by start column: row, first entry, length * 3 + step + 1
+        srow = np.full(cols, -1, dtype=np.int64)
+        sent = np.zeros(cols, dtype=np.int64)
+        slen = np.zeros(cols, dtype=np.int64)
+        m = 0
+        ra = 1 + t * step
+        rb = min(1 + (t + 1) * step, rows - 1)
+        if t == 0:
+            counts[0] = 0
+        if t == nb_ - 1:
+            counts[rows - 1] = 0
+        for r in range(ra, rb):
             lr = lp[r]
             ln = lp[r + 1]
             hr = hp[r]
-            # boundary pairs with the forward neighbours E, SW, S, SE: a
-            # branch-free loop of its own, which the compiler vectorises
-            m = 0
-            for c in range(1, cols - 1):
-                a = lr[c]
-                nz = a != 0
-                m += nz & (lr[c + 1] != a) & (lr[c + 1] != 0)
-                m += nz & (ln[c - 1] != a) & (ln[c - 1] != 0)
-                m += nz & (ln[c] != a) & (ln[c] != 0)
-                m += nz & (ln[c + 1] != a) & (ln[c + 1] != 0)
-            pairs[r] = m
-            # runs of one (basin, height) entry along the row update it once;
-            # rows only grow within a band: the first pixel of an entry sets
-            # its top row, every run its bottom row
-            c = 1
-            while c < cols - 1:
-                a = lr[c]
-                if a == 0:
-                    c += 1
+            hn = hp[r + 1]
+            ur = np.uint64(r)
+            mrow = _count_pairs(lr, ln, kk)
+            counts[r] = mrow
+            if mrow == 0 or m + mrow > cap:
+                m += mrow
+            else:
+                # the words of eight counts that hold any
+                for wi in range(nkw):
+                    if kw[wi] == 0:
+                        continue
+                    for c in range(max(8 * wi, 1), min(8 * wi + 8, cols - 1)):
+                        if kk[c] == 0:
+                            continue
+                        x = lr[c]
+                        i = ur * ucols + np.uint64(c)
+                        hx = hr[c]
+                        for k in range(4):
+                            if k == 0:
+                                j = i + one
+                                y = lr[c + 1]
+                                hy = hr[c + 1]
+                            elif k == 1:
+                                j = i + ucols - one
+                                y = ln[c - 1]
+                                hy = hn[c - 1]
+                            elif k == 2:
+                                j = i + ucols
+                                y = ln[c]
+                                hy = hn[c]
+                            else:
+                                j = i + ucols + one
+                                y = ln[c + 1]
+                                hy = hn[c + 1]
+                            if y != x and y != 0:
+                                bl[m] = min(hx, hy)
+                                if x < y:
+                                    ba[m] = x
+                                    bb[m] = y
+                                    bp[m] = i
+                                    bq[m] = j
+                                else:
+                                    ba[m] = y
+                                    bb[m] = x
+                                    bp[m] = j
+                                    bq[m] = i
+                                m += 1
+            _segment_starts(lr, hr, flags)
+            flags[1] = 1
+            flags[cols - 1] = 1
+            c = one
+            end = np.uint64(cols - 1)
+            while c < end:
+                # the next segment start after c
+                e = c + one
+                w = fw[e >> three] >> ((e & seven) << three)
+                while w == 0:
+                    e = (e | seven) + one
+                    w = fw[e >> three]
+                e += np.uint64(trailing_zeros(w)) >> three
+                x = lr[c]
+                if x == 0:
+                    c = e
                     continue
+                s = np.int64(c)
+                n = np.int64(e - c)
                 v = hr[c]
-                c0 = c
-                c += 1
-                while c < cols - 1 and lr[c] == a and hr[c] == v:
-                    c += 1
-                e = offset[a - 1] + v - 1
-                if cnt[e] == 0:
-                    bb[e, 0] = r
-                cnt[e] += c - c0
-                bb[e, 2] = r
-                if c0 < bb[e, 1]:
-                    bb[e, 1] = c0
-                if c - 1 > bb[e, 3]:
-                    bb[e, 3] = c - 1
-    for t in range(1, nb_):
-        for e in range(ne):
-            count[0, e] += count[t, e]
-            bbox[0, e, 0] = min(bbox[0, e, 0], bbox[t, e, 0])
-            bbox[0, e, 1] = min(bbox[0, e, 1], bbox[t, e, 1])
-            bbox[0, e, 2] = max(bbox[0, e, 2], bbox[t, e, 2])
-            bbox[0, e, 3] = max(bbox[0, e, 3], bbox[t, e, 3])
-    return count[0].copy(), bbox[0].copy(), pairs
+                f = offset[x - 1] + v - 1
+                d = hr[c + one] - v if n > 1 else 0
+                c = e
+                if d == 0:
+                    cnt[f] += n
+                    r0[f] = min(r0[f], r)
+                    r1[f] = r
+                    c0[f] = min(c0[f], s)
+                    c1[f] = max(c1[f], s + n - 1)
+                    continue
+                code = n * 3 + d + 1
+                g = f if d > 0 else f - n + 1
+                if srow[s] == r - 1 and sent[s] == g and slen[s] == code:
+                    for j in range(n):
+                        cnt[g + j] += 1
+                        r1[g + j] = r
+                elif d > 0:
+                    for j in range(n):
+                        cnt[g + j] += 1
+                        r0[g + j] = min(r0[g + j], r)
+                        r1[g + j] = r
+                        c0[g + j] = min(c0[g + j], s + j)
+                        c1[g + j] = max(c1[g + j], s + j)
+                else:
+                    for j in range(n):
+                        cnt[g + j] += 1
+                        r0[g + j] = min(r0[g + j], r)
+                        r1[g + j] = r
+                        c0[g + j] = min(c0[g + j], s + n - 1 - j)
+                        c1[g + j] = max(c1[g + j], s + n - 1 - j)
+                srow[s] = r
+                sent[s] = g
+                slen[s] = code
+        npair[t] = m
 
 
 @_jit
@@ -571,29 +811,29 @@ def group_pixels(keys, pix, cols):
 
     ``keys`` must be sorted, and ``pix`` (flat indices in an array ``cols``
     wide) sorted and unique within each key.  Returns a piece id per entry,
-    numbered from 0 in key order.
+    numbered from 0 in key order.  The neighbours of a key's pixels are
+    found by one merge-like sweep per direction.
     """
     m = keys.shape[0]
     parent = np.arange(m)
     piece = np.empty(m, dtype=np.int64)
     fwd = np.array([1, cols - 1, cols, cols + 1], dtype=np.int64)
+    ptr = np.empty(4, dtype=np.int64)
     s = 0
     npiece = 0
     while s < m:
         e = s
         while e < m and keys[e] == keys[s]:
             e += 1
+        # the targets pix[t] + fwd[k] grow with t: one pointer per direction
+        ptr[:] = s
         for t in range(s, e):
             for k in range(4):
                 target = pix[t] + fwd[k]
-                lo = t + 1
-                hi = e
-                while lo < hi:
-                    mid = (lo + hi) // 2
-                    if pix[mid] < target:
-                        lo = mid + 1
-                    else:
-                        hi = mid
+                lo = ptr[k]
+                while lo < e and pix[lo] < target:
+                    lo += 1
+                ptr[k] = lo
                 if lo < e and pix[lo] == target:
                     x = t
                     while parent[x] != x:
@@ -746,23 +986,28 @@ def accumulate_tree(level, parent, own, own_bbox, leaf, leaf_height, leaf_rep):
 
 
 @_jit
-def reduce_bbox(lookup, count, bbox, n):
-    """Pixel counts and bounding boxes of (basin, height) entries per full node."""
+def reduce_bbox(lookup, table, n):
+    """Pixel counts and bounding boxes of (basin, height) entries per full node.
+
+    ``table`` is the (5, E) entry table of :func:`basin_tables`: count, then
+    row0, col0, row1, col1.
+    """
     own = np.zeros(n, dtype=np.int64)
     out = np.empty((n, 4), dtype=np.int64)
     out[:, 0] = np.iinfo(np.int64).max
     out[:, 1] = np.iinfo(np.int64).max
     out[:, 2] = -1
     out[:, 3] = -1
+    count = table[0]
     for e in range(lookup.shape[0]):
         if count[e] == 0:
             continue
         i = lookup[e]
         own[i] += count[e]
-        out[i, 0] = min(out[i, 0], bbox[e, 0])
-        out[i, 1] = min(out[i, 1], bbox[e, 1])
-        out[i, 2] = max(out[i, 2], bbox[e, 2])
-        out[i, 3] = max(out[i, 3], bbox[e, 3])
+        out[i, 0] = min(out[i, 0], table[1, e])
+        out[i, 1] = min(out[i, 1], table[2, e])
+        out[i, 2] = max(out[i, 2], table[3, e])
+        out[i, 3] = max(out[i, 3], table[4, e])
     return own, out
 
 

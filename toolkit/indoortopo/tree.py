@@ -210,21 +210,15 @@ def component_tree(pyramid):
     nk = kh.shape[0]
     offset = np.zeros(nk + 1, dtype=np.int64)
     np.cumsum(kh, out=offset[1:])
-    hist, hbox, npairs = _kernels.level_histogram(lab, hp, offset, numba.get_num_threads())
-    a, b, lvl, p, q = _kernels.basin_boundaries(lab, hp, npairs)
-    key = a.astype(np.int64) * (nk + 1) + b
-    order = np.argsort(key)  # the order within one key does not matter below
-    key_sorted = key[order]
-    first = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]]) if key.size else np.empty(0, np.int64)
-    passes = np.maximum.reduceat(lvl[order], first) if key.size else np.empty(0, np.int32)
-    ea = a[order][first].astype(np.int64)
-    eb = b[order][first].astype(np.int64)
+    table, a, b, lvl, p, q = _kernels.basin_tables(lab, hp, offset, numba.get_num_threads())
+    hist = table[0]
+    ea, eb, passes = _contacts(a, b, lvl, nk)
     # decreasing pass, ties in key order (a stable sort, as one integer key: faster)
     by_pass = np.argsort(-passes.astype(np.int64) * max(passes.size, 1) + np.arange(passes.size))
     cparent, ctop = _kernels.kruskal(nk, kh.astype(np.int64), ea[by_pass], eb[by_pass],
                                      passes[by_pass].astype(np.int64))
     level, parent, start, count, lookup = _kernels.expand_tree(cparent, ctop, nk, offset)
-    own, obox = _kernels.reduce_bbox(lookup, hist, hbox, level.shape[0])
+    own, obox = _kernels.reduce_bbox(lookup, table, level.shape[0])
     kernels = start[:nk]
     area, bbox, peak, rep = _kernels.accumulate_tree(level, parent, own, obox, kernels, kh, krep)
     bbox = bbox - 1
@@ -236,3 +230,25 @@ def component_tree(pyramid):
         edges=np.stack([ea, eb, passes.astype(np.int64)], axis=1),
         _pairs=(a, b, lvl, p, q, hp.shape[1]),
     )
+
+
+def _contacts(a, b, lvl, nk):
+    """Touching basins (labels ``a < b``, sorted) and their pass height, the highest ``lvl``."""
+    key = a.astype(np.int64) * (nk + 1) + b
+    if key.size == 0:
+        return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0, lvl.dtype)
+    top = int(lvl.max()) + 1
+    if (nk + 1) ** 2 * top < 2 ** 63:
+        # the level in the low digits of one key: a plain sort, much faster
+        # than an argsort, puts each contact's highest level last
+        full = np.sort(key * top + lvl)
+        key = full // top
+        last = np.flatnonzero(np.r_[key[1:] != key[:-1], True])
+        key = key[last]
+        passes = (full[last] - key * top).astype(lvl.dtype)
+        return key // (nk + 1), key % (nk + 1), passes
+    order = np.argsort(key)  # the order within one key does not matter below
+    key_sorted = key[order]
+    first = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
+    passes = np.maximum.reduceat(lvl[order], first)
+    return a[order][first].astype(np.int64), b[order][first].astype(np.int64), passes
