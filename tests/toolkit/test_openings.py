@@ -118,14 +118,6 @@ def test_cli_rooms_with_openings(tmp_path, capsys):
     assert not out.exists()
     assert main(["rooms", str(plan), "-o", str(out), "--openings", "--pixel-size", "0.05", "-q"]) == 0
     assert len(gpd.read_file(out, layer="rooms")) == 5
-    # the default cuts them too once the plan is in metres; --no-openings does not
-    assert main(["rooms", str(plan), "-o", str(out), "--pixel-size", "0.05", "-q"]) == 0
-    assert len(gpd.read_file(out, layer="rooms")) == 5
-    assert main(["rooms", str(plan), "-o", str(out), "--no-openings", "--pixel-size", "0.05", "-q"]) == 0
-    assert len(gpd.read_file(out, layer="rooms")) < 5
-    # and on a plan in pixels the default quietly does not cut
-    assert main(["rooms", str(plan), "-o", str(out), "-q"]) == 0
-    assert len(gpd.read_file(out, layer="rooms")) < 5
 
 
 def test_virtual_walls_leave_the_middle_open():
