@@ -33,13 +33,14 @@ ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"
 MIN_SIZE = 100
 # Resolution of the IPA maps (../shared/data/README.md); the PNGs do not store it.  Only
-# the metric options of merge (specks_m2, the openings it cuts by default) use it.
+# the methods' metric options (merge: specks_m2) use it.
 PIXEL_SIZE = 0.05
 METHOD_OPTIONS = {"merge": {"pixel_size": PIXEL_SIZE}}
 # Variants scored besides the methods: name -> (method, segment_rooms options).
 VARIANT_METHODS = {
-    "merge-noopen": ("merge", {"pixel_size": PIXEL_SIZE, "openings": False}),
-    "merge+furn": ("merge", {"pixel_size": PIXEL_SIZE, "furniture": True}),
+    "merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True}),
+    "merge+furniture": ("merge", {"pixel_size": PIXEL_SIZE, "furniture": True}),
+    "merge+op+furn": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True, "furniture": True}),
 }
 
 

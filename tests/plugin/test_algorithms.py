@@ -270,13 +270,10 @@ def test_rooms_with_openings_match_toolkit(plugin, tmp_path):
         "INPUT": str(tif), "OPENINGS": True, "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
         "ADJACENCY": "TEMPORARY_OUTPUT"})
     plain = processing.run("indoortopo:rooms", {
-        "INPUT": str(tif), "OPENINGS": False, "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
-        "ADJACENCY": "TEMPORARY_OUTPUT"})
-    default = processing.run("indoortopo:rooms", {
         "INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
         "ADJACENCY": "TEMPORARY_OUTPUT"})
     direct = rooms_job(tio.read_floorplan(tif), openings=True)
-    assert res["ROOM_COUNT"] == default["ROOM_COUNT"] == direct.rooms.count == 5 > plain["ROOM_COUNT"]
+    assert res["ROOM_COUNT"] == direct.rooms.count == 5 > plain["ROOM_COUNT"]
     assert res["DOOR_COUNT"] == direct.rooms.doors.count
     area = sum(f.geometry().area() for f in res["ROOMS"].getFeatures())
     assert area == pytest.approx(direct.plan.free_area, rel=1e-9)
@@ -306,19 +303,11 @@ def test_rooms_over_furniture_match_toolkit(plugin, tmp_path):
     assert res["ROOM_COUNT"] == direct.rooms.count
 
 
-def test_rooms_openings_are_skipped_where_they_cannot_be_cut(plugin, tmp_path):
-    from indoortopo import io as tio
-    from indoortopo.jobs import rooms_job
+def test_rooms_with_openings_and_the_paper_method_is_refused(plugin, tmp_path):
+    from qgis.core import QgsProcessingException
 
     tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
-    out = {"ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT", "ADJACENCY": "TEMPORARY_OUTPUT"}
-    # the paper method cannot cut openings: the checked default is skipped, not refused
-    paper = processing.run("indoortopo:rooms", dict(out, INPUT=str(tif), OPENINGS=True, METHOD=1))
-    direct = rooms_job(tio.read_floorplan(tif), method="paper")
-    assert paper["ROOM_COUNT"] == direct.rooms.count
-    # nor can a plan in pixels (a PNG without a world file)
-    from PIL import Image
-    png = tmp_path / "cubicles.png"
-    Image.fromarray(tio.read_floorplan(tif).free.astype(np.uint8) * 255).save(png)
-    pixels = processing.run("indoortopo:rooms", dict(out, INPUT=str(png), OPENINGS=True))
-    assert pixels["ROOM_COUNT"] == rooms_job(tio.read_floorplan(png), openings=False).rooms.count < 5
+    with pytest.raises(QgsProcessingException, match="openings works with the merge method"):
+        processing.run("indoortopo:rooms", {
+            "INPUT": str(tif), "OPENINGS": True, "METHOD": 1, "ROOMS": "TEMPORARY_OUTPUT",
+            "DOORS": "TEMPORARY_OUTPUT", "ADJACENCY": "TEMPORARY_OUTPUT"})

@@ -32,7 +32,7 @@ INTERIORS = [(slice(41, 81), slice(c + 2, c + 42)) for c in range(60, 228, 42)]
 
 def test_open_cubicles_become_rooms_with_doors():
     free = cubicles()
-    plain = rooms.segment_rooms(free, pixel_size=PX, openings=False)
+    plain = rooms.segment_rooms(free, pixel_size=PX)
     cut = rooms.segment_rooms(free, pixel_size=PX, openings=True)
     # without the cut a cubicle has no kernel of its own, so it is not a room
     assert plain.count < 5
@@ -74,7 +74,7 @@ def test_doors_wider_than_the_corridor_become_doors_and_the_corridor_stays_whole
     free[41:61, 1:201] = True
     free[62:101, 1:201] = True
     free[40, 90:114] = free[61, 90:114] = True
-    plain = rooms.segment_rooms(free, pixel_size=PX, openings=False)
+    plain = rooms.segment_rooms(free, pixel_size=PX)
     cut = rooms.segment_rooms(free, pixel_size=PX, openings=True)
     assert plain.count == 2  # the corridor runs into a room through its wide door
     assert cut.count == 3
@@ -159,15 +159,3 @@ def test_counts_from_prefix_sums_equal_direct_counts(free, data):
     t = np.empty(free.shape[::-1], dtype=bool)
     _openings._transpose_into(free, t)
     np.testing.assert_array_equal(t, free.T)
-
-
-def test_openings_are_cut_by_default_where_they_can_be():
-    free = cubicles()
-    default = rooms.segment_rooms(free, pixel_size=PX)
-    np.testing.assert_array_equal(default.labels, rooms.segment_rooms(free, pixel_size=PX, openings=True).labels)
-    assert default.count == 5
-    # without a pixel size, or with the paper method, the default is not to cut
-    np.testing.assert_array_equal(rooms.segment_rooms(free).labels,
-                                  rooms.segment_rooms(free, openings=False).labels)
-    assert rooms.segment_rooms(free, method="paper").count == rooms.segment_rooms(
-        free, method="paper", openings=False).count

@@ -66,10 +66,10 @@ def _parser():
     r.add_argument("--method", default="merge",
                    help="room method: merge (default; joins kernels that are not rooms of their own) "
                         "or paper (one room per kernel, as published)")
-    r.add_argument("--openings", action=argparse.BooleanOptionalAction, default=None,
-                   help="cut wide openings between wall ends into doors: open cubicles, rooms open "
-                        "along one side, doors as wide as the corridor (merge method, plan in metres). "
-                        "Default: cut them whenever the plan is in metres; --no-openings never")
+    r.add_argument("--openings", action="store_true",
+                   help="also cut wide openings between wall ends into doors: open cubicles, rooms "
+                        "open along one side, doors as wide as the corridor (merge method; needs a "
+                        "plan in metres; about 2.5x slower)")
     r.add_argument("--furniture", action="store_true",
                    help="draw each room over its furniture: blocked pieces short in every direction "
                         "(tables, shelves, also against a wall) that touch only that room join it, so "

@@ -16,7 +16,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, _check_openings, _method_options, segment_rooms
+from .rooms import Rooms, _check_openings, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -150,7 +150,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=None, furniture=False, progress=None):
+def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -160,11 +160,10 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=False, progress=
         Room method, see :data:`indoortopo.rooms.METHODS`; the default
         ``"merge"`` gets the plan's metres per pixel (when its units are
         metres) so that it can treat furniture-sized blocked specks as floor.
-    openings : bool or None, default None
-        Cut wide openings between wall ends into doors (open cubicles,
-        rooms open along one side); needs a plan in metres.  ``None`` cuts
-        them whenever it can (the merge method on a plan in metres),
-        ``False`` never.  See :func:`indoortopo.rooms.segment_rooms`.
+    openings : bool, default False
+        Also cut wide openings between wall ends into doors (open cubicles,
+        rooms open along one side); needs a plan in metres.  See
+        :func:`indoortopo.rooms.segment_rooms`.
     furniture : bool, default False
         Draw each room over the furniture in it and against its walls (the
         room polygons then cover it); needs a plan in metres.
@@ -187,8 +186,6 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=False, progress=
     True
     """
     _check_plan(plan)
-    if openings is None:  # by default wherever they can be cut: a method with a pixel size, a plan in metres
-        openings = "pixel_size" in _method_options(method) and plan.metres_per_pixel is not None
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
         raise ArgumentError(

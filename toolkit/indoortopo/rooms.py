@@ -118,7 +118,7 @@ METHODS = {"paper": _paper, "merge": _methods.merge_kernels}
 """Room methods by name: ``f(pyramid, tree, **options) -> room index (0..) of every kernel``."""
 
 
-def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furniture=False, **options):
+def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furniture=False, **options):
     """Segment the free space into rooms and find the doors between them.
 
     Parameters
@@ -133,12 +133,10 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         rooms of their own (slanted-wall staircases, corridor widenings,
         pockets beside furniture) join their neighbours, see
         :func:`indoortopo._methods.merge_kernels`.
-    openings : bool or None, default None
-        Cut wide openings between wall ends (open cubicles, rooms open
+    openings : bool, default False
+        Also cut wide openings between wall ends (open cubicles, rooms open
         along one side, doors as wide as the corridor) so that they become
-        doors; needs the method option ``pixel_size``.  ``None`` (the
-        default) cuts them whenever the method has that option and it is
-        given, ``False`` never.  The plan is
+        doors; needs the method option ``pixel_size``.  The plan is
         segmented with the openings narrowed by virtual wall pixels, which
         then join a neighbouring room; door lines are measured on the plan
         itself.  ``Rooms.kernels`` then refer to the tree of the cut plan.
@@ -197,8 +195,6 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
-    if openings is None:  # by default wherever they can be cut: a method with a pixel size in metres
-        openings = "pixel_size" in allowed and options.get("pixel_size") is not None
     if openings or furniture:
         what = "openings" if openings else "furniture"
         _check_openings(method, what)

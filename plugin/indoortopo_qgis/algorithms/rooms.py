@@ -37,11 +37,10 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "room_b, width (map units), clearance. <b>Adjacency</b>: the room graph, one line per "
         "door from room A through the door to room B. <b>Labels</b> (optional): a GeoTIFF "
         "with the room id of every walkable pixel (0 = blocked).</p>"
-        "<p><b>Cut wide openings</b> (on by default): also turn openings as wide as the room "
-        "behind them (open cubicles, rooms open along one side, doors as wide as the corridor) "
-        "into doors, from wall end to wall end. Works with the merge method on a plan in metres "
-        "(a projected CRS or Pixel size); with the paper method or a plan in pixels it is "
-        "skipped.</p>"
+        "<p><b>Cut wide openings</b>: also turn openings as wide as the room behind them "
+        "(open cubicles, rooms open along one side, doors as wide as the corridor) into doors, "
+        "from wall end to wall end. Needs a plan in metres (a projected CRS or Pixel size) "
+        "and the merge method; takes about 2.5 times as long.</p>"
         "<p><b>Draw rooms over their furniture</b>: blocked pieces that are short in every "
         "direction (tables, shelves, also against a wall; at most 2 m along rows, columns and "
         "diagonals and 3 m across) and touch only one room join that room, so its polygon "
@@ -59,7 +58,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             defaultValue=0))
         self.addParameter(QgsProcessingParameterBoolean(
             self.OPENINGS, "Cut wide openings between wall ends into doors (merge method, plan in metres)",
-            defaultValue=True))
+            defaultValue=False))
         self.addParameter(QgsProcessingParameterBoolean(
             self.FURNITURE, "Draw rooms over their furniture (merge method, plan in metres)",
             defaultValue=False))
@@ -78,8 +77,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         from indoortopo.jobs import rooms_job
 
         method = self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
-        # checked: cut them where they can be (merge method, plan in metres), as the toolkit's default
-        openings = None if self.parameterAsBoolean(parameters, self.OPENINGS, context) else False
+        openings = self.parameterAsBoolean(parameters, self.OPENINGS, context)
         furniture = self.parameterAsBoolean(parameters, self.FURNITURE, context)
         result = rooms_job(plan, method=method, openings=openings, furniture=furniture, progress=progress)
         result.layers  # noqa: B018 - vectorise inside the job's progress/cancel window
