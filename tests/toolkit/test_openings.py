@@ -5,7 +5,6 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-import naive
 from indoortopo import _openings, rooms
 from indoortopo.errors import ArgumentError
 
@@ -127,22 +126,6 @@ def test_virtual_walls_leave_the_middle_open():
     assert rr.tolist() == [5] * 9 + [20, 22, 23]
     assert cc.tolist() == [3, 4, 5, 6, 10, 11, 12, 13, 14] + [7, 7, 7]
     assert [a.size for a in _openings.virtual_walls(np.empty((0, 4), np.int64))] == [0, 0]
-
-
-@settings(max_examples=100, deadline=None)
-@given(arrays(bool, st.tuples(st.integers(1, 16), st.integers(1, 16))), st.data())
-def test_lowered_heights_equal_the_cut_plans(free, data):
-    from indoortopo.pyramid import contraction_pyramid
-
-    if not free.any():
-        return
-    rows, cols = np.nonzero(free)
-    pick = data.draw(st.lists(st.integers(0, rows.size - 1), max_size=6, unique=True))
-    rr, cc = rows[pick].astype(np.int64), cols[pick].astype(np.int64)
-    cut = free.copy()
-    cut[rr, cc] = False
-    got = _openings.lower_heights(contraction_pyramid(free)._padded, rr, cc)
-    np.testing.assert_array_equal(got[1:-1, 1:-1], naive.height(cut))
 
 
 @settings(max_examples=100, deadline=None)

@@ -283,48 +283,6 @@ def virtual_walls(chords):
     return np.where(v, pos, line[owner]), np.where(v, line[owner], pos)
 
 
-def lower_heights(hp, rr, cc):
-    """Padded heights of the plan with the pixels ``(rr, cc)`` blocked, from the plan's own ``hp``.
-
-    A breadth-first search from the new blocked pixels lowers each height
-    to its chessboard distance from them where that is lower.  Heights are
-    1-Lipschitz, so the search stops where it no longer lowers anything: the
-    cost is the area the cut changes (besides one copy of the heights).
-    """
-    out = hp.copy()
-    _lower(out, rr, cc)
-    return out
-
-
-@_jit
-def _lower(out, rr, cc):
-    n = rr.shape[0]
-    qr = np.empty(max(64, 8 * n), dtype=np.int64)
-    qc = np.empty_like(qr)
-    tail = 0
-    for j in range(n):
-        out[rr[j] + 1, cc[j] + 1] = 0
-        qr[tail] = rr[j] + 1
-        qc[tail] = cc[j] + 1
-        tail += 1
-    head = 0
-    while head < tail:
-        y = qr[head]
-        x = qc[head]
-        head += 1
-        d = out[y, x] + 1
-        for dy in (-1, 0, 1):
-            for dx in (-1, 0, 1):
-                if out[y + dy, x + dx] > d:
-                    out[y + dy, x + dx] = d
-                    if tail == qr.shape[0]:
-                        qr = np.concatenate((qr, np.empty_like(qr)))
-                        qc = np.concatenate((qc, np.empty_like(qc)))
-                    qr[tail] = y + dy
-                    qc[tail] = x + dx
-                    tail += 1
-
-
 @_jit
 def fill_from_neighbours(labels, free, rr, cc):
     """Give the pixels ``(rr, cc)`` (the virtual walls) the label of a labelled free 8-neighbour, in place.

@@ -250,10 +250,7 @@ def _with_openings(pyramid, method, options, pixel_size):
     if chords.shape[0] == 0:
         return None
     rr, cc = _openings.virtual_walls(chords)
-    mask = pyramid._mask.copy()
-    mask[rr + 1, cc + 1] = 0
-    padded = _openings.lower_heights(pyramid._padded, rr, cc)
-    pyr = Pyramid(free=cut, height=padded[1:-1, 1:-1], _padded=padded, _mask=mask)
+    pyr = contraction_pyramid(cut)
     tree = component_tree(pyr)
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
