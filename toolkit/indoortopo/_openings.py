@@ -35,7 +35,7 @@ kept (the one across the opening, not those slanting into the jambs).
 import numba as nb
 import numpy as np
 
-from .clean import _BIG, _small_state
+from .clean import _SMALL, _small_state
 
 __all__ = []
 
@@ -141,7 +141,8 @@ def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
 
 @_jit
 def _is_wall(state, v, line, pos):
-    return _px(state, v, line, pos) == _BIG
+    """Whether the blocked pixel is a wall: not in a small blocked component."""
+    return _px(state, v, line, pos) != _SMALL
 
 
 @_pjit
@@ -163,8 +164,8 @@ def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
     """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel.
 
     Columns are searched as the rows of the transposed mask, so that memory
-    is read in order; ``state`` (the walls, ``_BIG``) is only read at the
-    chords' ends and stays as it is.
+    is read in order; ``state`` (``_SMALL`` on small blocked components) is
+    only read at the chords' ends and stays as it is.
     """
     f = free
     if v:

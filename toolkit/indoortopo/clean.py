@@ -75,13 +75,15 @@ def _small_components(mask, max_pixels, *, keep_edge, value=True):
 
 
 def _small_state(mask, value, limit, keep_edge):
-    """Per pixel of ``mask``: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (a uint8 array).
+    """Per pixel of ``mask``: ``_SMALL`` on the small components of ``mask == value``, else not (uint8).
 
-    The array is allocated by numpy (large allocations get huge pages there,
-    so the first touch is several times cheaper than from compiled code).
+    Pixels of large components are ``_BIG`` or 0 (only the parts a search
+    reached are marked).  The array is allocated by numpy (large allocations
+    get huge pages there, so the first touch is several times cheaper than
+    from compiled code).
     """
     state = np.zeros(mask.shape, dtype=np.uint8)
-    _small_kernel(mask, value, limit, keep_edge, state)
+    _small_kernel(mask, value, limit, keep_edge, _seeds(mask, value), state)
     return state
 
 
@@ -91,64 +93,93 @@ _SMALL = 2
 _BIG = 3
 
 
-@nb.njit(cache=True, nogil=True)
-def _small_kernel(mask, value, limit, keep_edge, state):
-    """Fill ``state``: 0 where ``mask != value``, else ``_SMALL`` or ``_BIG`` (:func:`_small_components`).
+@nb.njit(cache=True, nogil=True, parallel=True)
+def _seeds(mask, value):
+    """Flat indices of the pixels of ``mask == value`` without such a W, NW, N or NE neighbour.
 
-    One row-major scan with a breadth-first search from each new component,
-    abandoned as soon as it passes ``limit`` pixels (or the edge, with
-    ``keep_edge``): every pixel it reached is then big.  A later pixel of
-    such a component sees an already scanned neighbour (W, NW, N or NE) in
-    the mask, which can only be big, and is marked big at once; so each
-    pixel is searched at most once and the cost is linear, unlike a full
-    labelling that must also count the large components.
+    The top-left pixel of every component is one of them.
+    """
+    rows, cols = mask.shape
+    count = np.zeros(rows + 1, dtype=np.int64)
+    for r in nb.prange(rows):
+        n = 0
+        for c in range(cols):
+            if mask[r, c] == value and not (c > 0 and mask[r, c - 1] == value) and not (r > 0 and (
+                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
+                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
+                n += 1
+        count[r + 1] = n
+    for r in range(rows):
+        count[r + 1] += count[r]
+    out = np.empty(count[rows], dtype=np.int64)
+    for r in nb.prange(rows):
+        j = count[r]
+        if count[r + 1] == j:
+            continue
+        for c in range(cols):
+            if mask[r, c] == value and not (c > 0 and mask[r, c - 1] == value) and not (r > 0 and (
+                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
+                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
+                out[j] = r * cols + c
+                j += 1
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _small_kernel(mask, value, limit, keep_edge, seeds, state):
+    """Mark the small components in ``state`` (see :func:`_small_state` and :func:`_small_components`).
+
+    A breadth-first search from each seed (the top-left pixels of the
+    components, in scan order) is abandoned as soon as it passes ``limit``
+    pixels, reaches the edge (with ``keep_edge``) or meets a pixel already
+    found big: everything it reached is then big.  A search that ends
+    within ``limit`` has found a whole small component.  Each search stops
+    after ``limit`` pixels, so the cost is the small components plus at
+    most ``limit`` pixels per seed of a large one, unlike a full labelling
+    that must also walk the large components.
     """
     rows, cols = mask.shape
     qr = np.empty(limit + 9, dtype=np.int64)
     qc = np.empty(limit + 9, dtype=np.int64)
-    for r in range(rows):
-        for c in range(cols):
-            if mask[r, c] != value or state[r, c]:
-                continue
-            if (c > 0 and mask[r, c - 1] == value) or (r > 0 and (
-                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
-                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
-                state[r, c] = _BIG  # joined to a component scanned before: a big one
-                continue
-            state[r, c] = 1
-            qr[0] = r
-            qc[0] = c
-            head = 0
-            tail = 1
-            big = False
-            while head < tail and not big:
-                y = qr[head]
-                x = qc[head]
-                head += 1
-                if keep_edge and (y == 0 or x == 0 or y == rows - 1 or x == cols - 1):
-                    big = True
-                    break
-                for dy in (-1, 0, 1):
-                    yy = y + dy
-                    if yy < 0 or yy >= rows:
+    for k in range(seeds.shape[0]):
+        r = seeds[k] // cols
+        c = seeds[k] % cols
+        if state[r, c]:
+            continue
+        state[r, c] = 1
+        qr[0] = r
+        qc[0] = c
+        head = 0
+        tail = 1
+        big = False
+        while head < tail and not big:
+            y = qr[head]
+            x = qc[head]
+            head += 1
+            if keep_edge and (y == 0 or x == 0 or y == rows - 1 or x == cols - 1):
+                big = True
+                break
+            for dy in (-1, 0, 1):
+                yy = y + dy
+                if yy < 0 or yy >= rows:
+                    continue
+                for dx in (-1, 0, 1):
+                    xx = x + dx
+                    if xx < 0 or xx >= cols or mask[yy, xx] != value:
                         continue
-                    for dx in (-1, 0, 1):
-                        xx = x + dx
-                        if xx < 0 or xx >= cols or mask[yy, xx] != value:
-                            continue
-                        s = state[yy, xx]
-                        if s == _BIG:
-                            big = True
-                        elif s == 0:
-                            state[yy, xx] = 1
-                            qr[tail] = yy
-                            qc[tail] = xx
-                            tail += 1
-                if tail > limit:
-                    big = True
-            mark = _BIG if big else _SMALL
-            for j in range(tail):
-                state[qr[j], qc[j]] = mark
+                    s = state[yy, xx]
+                    if s == _BIG:
+                        big = True
+                    elif s == 0:
+                        state[yy, xx] = 1
+                        qr[tail] = yy
+                        qc[tail] = xx
+                        tail += 1
+            if tail > limit:
+                big = True
+        mark = _BIG if big else _SMALL
+        for j in range(tail):
+            state[qr[j], qc[j]] = mark
 
 
 def _speck_pixels(pixel_size, max_area_m2):
