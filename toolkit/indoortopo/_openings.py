@@ -54,12 +54,6 @@ GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 
 
 @_jit
-def _px(free, v, line, pos):
-    """Pixel ``pos`` of row ``line`` (``v`` False) or of column ``line`` (``v`` True)."""
-    return free[pos, line] if v else free[line, pos]
-
-
-@_jit
 def _all(pre, y, a, b):
     """All of free[y, a:b] (clipped to the row) is free, from the row prefix sums; an empty range is not."""
     a = max(a, 0)
@@ -140,9 +134,9 @@ def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
 
 
 @_jit
-def _is_wall(state, v, line, pos):
-    """Whether the blocked pixel is a wall: not in a small blocked component."""
-    return _px(state, v, line, pos) != _SMALL
+def _is_wall(state, t, y, x):
+    """Whether blocked pixel (y, x) of the plan (of its transpose if ``t``) is a wall, not a small speck."""
+    return (state[x, y] if t else state[y, x]) != _SMALL
 
 
 @_pjit
@@ -161,7 +155,7 @@ def _transpose_into(a, out):
 
 
 def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
-    """Accepted chords along the rows (``v`` False) or the columns: (k, 3) int64 of line, first and last pixel.
+    """Accepted chords along the rows (``v`` False) or columns: (k, 3) int64 of line, first, last pixel.
 
     Columns are searched as the rows of the transposed mask, so that memory
     is read in order; ``state`` (``_SMALL`` on small blocked components) is

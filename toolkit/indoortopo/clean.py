@@ -97,7 +97,9 @@ _BIG = 3
 def _seeds(mask, value):
     """Flat indices of the pixels of ``mask == value`` without such a W, NW, N or NE neighbour.
 
-    The top-left pixel of every component is one of them.
+    The top-left pixel of every component is one of them.  The test is
+    written out in both passes: as a compiled helper function it made the
+    pass 1.3 times slower, even inlined.
     """
     rows, cols = mask.shape
     count = np.zeros(rows + 1, dtype=np.int64)

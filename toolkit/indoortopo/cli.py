@@ -69,7 +69,7 @@ def _parser():
     r.add_argument("--openings", action="store_true",
                    help="also cut wide openings between wall ends into doors: open cubicles, rooms "
                         "open along one side, doors as wide as the corridor (merge method; needs a "
-                        "plan in metres; about 2.5x slower)")
+                        "plan in metres; about 1.6x slower at 16 Mpx)")
     r.add_argument("--furniture", action="store_true",
                    help="draw each room over its furniture: blocked pieces short in every direction "
                         "(tables, shelves, also against a wall) that touch only that room join it, so "

@@ -16,7 +16,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, _check_openings, segment_rooms
+from .rooms import Rooms, _check_needs_pixel_size, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -193,7 +193,7 @@ def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress
             "give the pixel size (--pixel-size METRES) or a plan in a projected CRS"
         )
     if what:
-        _check_openings(method, what)  # before the work, not after the tree
+        _check_needs_pixel_size(method, what)  # before the work, not after the tree
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)

@@ -197,7 +197,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furnitu
         )
     if openings or furniture:
         what = "openings" if openings else "furniture"
-        _check_openings(method, what)
+        _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
     r = _with_openings(pyramid, method, options, size) if openings else None
     if r is None:
@@ -220,8 +220,8 @@ def _method_options(method):
     return list(inspect.signature(METHODS[method]).parameters)[2:]
 
 
-def _check_openings(method, what="openings"):
-    """Raise ArgumentError unless ``openings`` (or ``furniture``) works with ``method``: needs ``pixel_size``."""
+def _check_needs_pixel_size(method, what="openings"):
+    """Raise ArgumentError unless ``method`` has the ``pixel_size`` option that ``what`` needs."""
     if "pixel_size" not in _method_options(method):
         able = [m for m in METHODS if "pixel_size" in _method_options(m)]
         raise _validate.ArgumentError(

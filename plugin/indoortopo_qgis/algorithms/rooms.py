@@ -40,7 +40,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "<p><b>Cut wide openings</b>: also turn openings as wide as the room behind them "
         "(open cubicles, rooms open along one side, doors as wide as the corridor) into doors, "
         "from wall end to wall end. Needs a plan in metres (a projected CRS or Pixel size) "
-        "and the merge method; takes about 2.5 times as long.</p>"
+        "and the merge method; takes about 1.6 times as long.</p>"
         "<p><b>Draw rooms over their furniture</b>: blocked pieces that are short in every "
         "direction (tables, shelves, also against a wall; at most 2 m along rows, columns and "
         "diagonals and 3 m across) and touch only one room join that room, so its polygon "
