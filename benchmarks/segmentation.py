@@ -32,24 +32,26 @@ from indoortopo.evaluate import evaluate, read_truth
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"
 MIN_SIZE = 100
-# Resolution of the IPA maps (../shared/data/README.md); the PNGs do not store it.  Only
-# the methods' metric options (merge: specks_m2) use it.
+# Resolution of the IPA maps (../shared/data/README.md); the PNGs do not store it.  The
+# merge method's metric options (specks, openings, furniture) use it.
 PIXEL_SIZE = 0.05
-METHOD_OPTIONS = {"merge": {"pixel_size": PIXEL_SIZE}}
-# Variants scored besides the methods: name -> (method, segment_rooms options).
+# What is scored: name -> (method, segment_rooms options).  "default" is what
+# `indoortopo rooms` and rooms_job do on a plan in metres (merge with openings and
+# furniture); the others take it apart.
 VARIANT_METHODS = {
-    "merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True}),
-    "merge+furniture": ("merge", {"pixel_size": PIXEL_SIZE, "furniture": True}),
-    "merge+op+furn": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True, "furniture": True}),
+    "default": ("merge", {"pixel_size": PIXEL_SIZE}),
+    "paper": ("paper", {}),
+    "merge-plain": ("merge", {"pixel_size": PIXEL_SIZE, "openings": False, "furniture": False}),
+    "merge+openings": ("merge", {"pixel_size": PIXEL_SIZE, "openings": True, "furniture": False}),
+    "merge+furniture": ("merge", {"pixel_size": PIXEL_SIZE, "openings": False, "furniture": True}),
 }
 
 
 def _segment(free, name):
-    if name in VARIANT_METHODS:
-        method, options = VARIANT_METHODS[name]
-    else:
-        method, options = name, METHOD_OPTIONS.get(name, {})
+    method, options = VARIANT_METHODS[name]
     return rooms.segment_rooms(free, method=method, **options)
+
+
 TARGETS = {"unfurnished": (0.97, 0.97, 0.90, 0.93), "furnished": (0.93, 0.95, 0.85, 0.88)}
 VARIANTS = (("unfurnished", ""), ("furnished", "_furnitures"))
 
@@ -126,8 +128,8 @@ def summarise(results):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--method", action="append", choices=sorted(rooms.METHODS) + sorted(VARIANT_METHODS),
-                        help="room method to score (repeatable; default: every method)")
+    parser.add_argument("--method", action="append", choices=list(VARIANT_METHODS),
+                        help="method variant to score (repeatable; default: all of them)")
     parser.add_argument("--json", metavar="OUT", help="also write per-map rows and means to this .json file")
     parser.add_argument("--data", metavar="DIR", default=str(DATA), help=f"map folder (default {DATA})")
     args = parser.parse_args(argv)
@@ -137,7 +139,7 @@ def main(argv=None):
         return 0
     if args.json:
         io.check_output_path(args.json, "json")  # fail before the long run
-    methods = args.method or list(rooms.METHODS) + list(VARIANT_METHODS)
+    methods = args.method or list(VARIANT_METHODS)
     names = maps_in(folder)
     if not names:
         print(f"segmentation benchmark skipped: no X.png + X_gt_segmentation.png maps in {folder}")

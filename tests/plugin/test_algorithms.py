@@ -13,7 +13,7 @@ from conftest import CRS
 
 import processing
 
-ROOM_FIELDS = {"room_id", "area", "perimeter", "max_height", "kernel_lvl", "door_count"}
+ROOM_FIELDS = {"room_id", "area", "walkable", "perimeter", "max_height", "kernel_lvl", "door_count"}
 DOOR_FIELDS = {"door_id", "room_a", "room_b", "width", "clearance"}
 
 
@@ -269,11 +269,14 @@ def test_rooms_with_openings_match_toolkit(plugin, tmp_path):
     res = processing.run("indoortopo:rooms", {
         "INPUT": str(tif), "OPENINGS": True, "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
         "ADJACENCY": "TEMPORARY_OUTPUT"})
-    plain = processing.run("indoortopo:rooms", {
+    default = processing.run("indoortopo:rooms", {
         "INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
         "ADJACENCY": "TEMPORARY_OUTPUT"})
+    plain = processing.run("indoortopo:rooms", {
+        "INPUT": str(tif), "OPENINGS": False, "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
+        "ADJACENCY": "TEMPORARY_OUTPUT"})
     direct = rooms_job(tio.read_floorplan(tif), openings=True)
-    assert res["ROOM_COUNT"] == direct.rooms.count == 5 > plain["ROOM_COUNT"]
+    assert res["ROOM_COUNT"] == default["ROOM_COUNT"] == direct.rooms.count == 5 > plain["ROOM_COUNT"]
     assert res["DOOR_COUNT"] == direct.rooms.doors.count
     area = sum(f.geometry().area() for f in res["ROOMS"].getFeatures())
     assert area == pytest.approx(direct.plan.free_area, rel=1e-9)
@@ -292,22 +295,32 @@ def test_rooms_over_furniture_match_toolkit(plugin, tmp_path):
     tio.write_raster(tif, free.astype(np.uint8) * 255, transform=_transform(0.05), crs=CRS)
     params = {"INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
               "ADJACENCY": "TEMPORARY_OUTPUT"}
-    res = processing.run("indoortopo:rooms", dict(params, FURNITURE=True))
-    plain = processing.run("indoortopo:rooms", params)
+    res = processing.run("indoortopo:rooms", params)  # furniture is on by default
+    plain = processing.run("indoortopo:rooms", dict(params, FURNITURE=False))
     direct = rooms_job(tio.read_floorplan(tif), furniture=True)
     area = sum(f.geometry().area() for f in res["ROOMS"].getFeatures())
     plain_area = sum(f.geometry().area() for f in plain["ROOMS"].getFeatures())
     assert area == pytest.approx(direct.layers["rooms"].area.sum(), rel=1e-9)
     assert plain_area == pytest.approx(direct.plan.free_area, rel=1e-9)
     assert area > plain_area
+    walkable = sum(f["walkable"] for f in res["ROOMS"].getFeatures())
+    assert walkable == pytest.approx(direct.plan.free_area, rel=1e-9)
     assert res["ROOM_COUNT"] == direct.rooms.count
 
 
-def test_rooms_with_openings_and_the_paper_method_is_refused(plugin, tmp_path):
-    from qgis.core import QgsProcessingException
+def test_rooms_with_openings_checked_apply_where_they_can(plugin, tmp_path):
+    """Checked openings and furniture (the default) are skipped for the paper method and for a
+    plan in pixels, as in the toolkit, instead of failing the run."""
+    from indoortopo import io as tio
+    from indoortopo.jobs import rooms_job
 
     tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
-    with pytest.raises(QgsProcessingException, match="openings works with the merge method"):
-        processing.run("indoortopo:rooms", {
-            "INPUT": str(tif), "OPENINGS": True, "METHOD": 1, "ROOMS": "TEMPORARY_OUTPUT",
-            "DOORS": "TEMPORARY_OUTPUT", "ADJACENCY": "TEMPORARY_OUTPUT"})
+    base = {"INPUT": str(tif), "OPENINGS": True, "FURNITURE": True, "ROOMS": "TEMPORARY_OUTPUT",
+            "DOORS": "TEMPORARY_OUTPUT", "ADJACENCY": "TEMPORARY_OUTPUT"}
+    paper = processing.run("indoortopo:rooms", dict(base, METHOD=1))
+    assert paper["ROOM_COUNT"] == rooms_job(tio.read_floorplan(tif), method="paper").rooms.count < 5
+    png = tmp_path / "cubicles.png"  # no world file: pixel units, no metres to measure openings by
+    from PIL import Image
+    Image.fromarray(tio.read_floorplan(tif).free.astype(np.uint8) * 255).save(png)
+    pixels = processing.run("indoortopo:rooms", dict(base, INPUT=str(png)))
+    assert pixels["ROOM_COUNT"] == rooms_job(tio.read_floorplan(png)).rooms.count < 5

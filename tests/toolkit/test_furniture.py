@@ -83,13 +83,16 @@ def test_equal_to_a_naive_reference(free, limit, extent):
 def test_segment_rooms_with_furniture():
     plan = synthetic.office_floor((300, 400), seed=3, furniture=0.4)
     free = plan.free
-    plain = rooms.segment_rooms(free, pixel_size=PX)
+    plain = rooms.segment_rooms(free, pixel_size=PX, furniture=False)
     drawn = rooms.segment_rooms(free, pixel_size=PX, furniture=True)
     np.testing.assert_array_equal(drawn.labels[free], plain.labels[free])  # the floor is the same
     added = drawn.labels[~free] != 0
     assert added.any()
     assert drawn.area.sum() == free.sum() + added.sum()
     np.testing.assert_array_equal(drawn.area, np.bincount(drawn.labels.ravel(), minlength=drawn.count + 1)[1:])
+    # walkable: the free pixels of each room, which still add up to the free pixels
+    np.testing.assert_array_equal(drawn.walkable, np.bincount(drawn.labels[free], minlength=drawn.count + 1)[1:])
+    np.testing.assert_array_equal(plain.walkable, plain.area)
     # what it draws in is the generator's furniture (free on the same floor without it), not walls
     empty = synthetic.office_floor((300, 400), seed=3).free
     assert (free <= empty).all()
@@ -120,10 +123,14 @@ def test_cli_rooms_over_furniture(tmp_path, capsys):
     assert "furniture needs a plan in metres" in capsys.readouterr().err
     assert not out.exists()
     args = ["rooms", str(plan), "-o", str(out), "--pixel-size", "0.05", "-q"]
-    assert main(args) == 0
+    assert main(args + ["--no-furniture"]) == 0
     plain = gpd.read_file(out, layer="rooms").area.sum()
     assert plain == pytest.approx(free.sum() * 0.05 ** 2)
-    assert main(args + ["--furniture"]) == 0
     drawn = rooms.segment_rooms(free, pixel_size=PX, furniture=True)
-    assert gpd.read_file(out, layer="rooms").area.sum() == pytest.approx(drawn.area.sum() * 0.05 ** 2)
     assert drawn.area.sum() > free.sum()
+    for extra in ([], ["--furniture"]):  # on by default in metres
+        assert main(args + extra) == 0
+        layer = gpd.read_file(out, layer="rooms")
+        assert layer.area.sum() == pytest.approx(drawn.area.sum() * 0.05 ** 2)
+        assert layer.walkable.sum() == pytest.approx(plain)  # the free area, furniture or not
+        assert (layer.walkable <= layer.area + 1e-9).all()

@@ -83,7 +83,7 @@ def test_specks_filled_only_with_pixel_size():
     paper = segment_rooms(free, method="paper")
     assert paper.count == 2
     rooms = segment_rooms(free, method="merge", pixel_size=0.05, persistence=0, saddle_low=None,
-                          pocket=None)
+                          pocket=None, furniture=False)
     assert rooms.count == 1
     assert (rooms.labels[~free] == 0).all() and (rooms.labels[free] == 1).all()
     small = segment_rooms(free, method="merge", pixel_size=0.05, specks_m2=0.02, persistence=0,
@@ -132,9 +132,15 @@ def test_partition_invariants(free, pixel_size):
     tree = component_tree(p)
     room = merge_kernels(p, tree, pixel_size=pixel_size)
     assert room.shape == (tree.n_kernels,)
-    rooms = segment_rooms(p, tree=tree, method="merge", pixel_size=pixel_size)
+    rooms = segment_rooms(p, tree=tree, method="merge", pixel_size=pixel_size, openings=False,
+                          furniture=False)
     paper = segment_rooms(p, tree=tree, method="paper")
     assert ((rooms.labels > 0) == free).all()
+    # the defaults (openings and furniture in metres) still label every free pixel, and the
+    # areas count the labelled pixels (furniture included)
+    default = segment_rooms(p, method="merge", pixel_size=pixel_size)
+    assert (default.labels[free] > 0).all()
+    assert default.area.tolist() == np.bincount(default.labels.ravel(), minlength=default.count + 1)[1:].tolist()
     assert rooms.count == len(set(room.tolist())) <= paper.count
     # merging only unites the paper's rooms
     pairs = {(int(a), int(b)) for a, b in zip(paper.labels[free], rooms.labels[free])}

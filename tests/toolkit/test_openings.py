@@ -31,7 +31,7 @@ INTERIORS = [(slice(41, 81), slice(c + 2, c + 42)) for c in range(60, 228, 42)]
 
 def test_open_cubicles_become_rooms_with_doors():
     free = cubicles()
-    plain = rooms.segment_rooms(free, pixel_size=PX)
+    plain = rooms.segment_rooms(free, pixel_size=PX, openings=False)
     cut = rooms.segment_rooms(free, pixel_size=PX, openings=True)
     # without the cut a cubicle has no kernel of its own, so it is not a room
     assert plain.count < 5
@@ -73,7 +73,7 @@ def test_doors_wider_than_the_corridor_become_doors_and_the_corridor_stays_whole
     free[41:61, 1:201] = True
     free[62:101, 1:201] = True
     free[40, 90:114] = free[61, 90:114] = True
-    plain = rooms.segment_rooms(free, pixel_size=PX)
+    plain = rooms.segment_rooms(free, pixel_size=PX, openings=False)
     cut = rooms.segment_rooms(free, pixel_size=PX, openings=True)
     assert plain.count == 2  # the corridor runs into a room through its wide door
     assert cut.count == 3
@@ -142,3 +142,19 @@ def test_counts_from_prefix_sums_equal_direct_counts(free, data):
     t = np.empty(free.shape[::-1], dtype=bool)
     _openings._transpose_into(free, t)
     np.testing.assert_array_equal(t, free.T)
+
+
+def test_openings_and_furniture_are_the_default_in_metres():
+    from indoortopo.io import floorplan_from_array
+    from indoortopo.jobs import rooms_job
+
+    free = cubicles()
+    both = rooms.segment_rooms(free, pixel_size=PX, openings=True, furniture=True)
+    default = rooms.segment_rooms(free, pixel_size=PX)
+    assert default.count == 5 and np.array_equal(default.labels, both.labels)
+    # without a scale there is nothing to measure openings by: the plain merge method
+    assert rooms.segment_rooms(free).count < 5
+    assert rooms.segment_rooms(free, method="paper").count < 5
+    assert rooms_job(floorplan_from_array(free, pixel_size=PX)).rooms.count == 5
+    assert rooms_job(floorplan_from_array(free)).rooms.count < 5
+    assert rooms_job(floorplan_from_array(free, pixel_size=PX), openings=False).rooms.count < 5

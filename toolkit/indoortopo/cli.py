@@ -66,14 +66,15 @@ def _parser():
     r.add_argument("--method", default="merge",
                    help="room method: merge (default; joins kernels that are not rooms of their own) "
                         "or paper (one room per kernel, as published)")
-    r.add_argument("--openings", action="store_true",
-                   help="also cut wide openings between wall ends into doors: open cubicles, rooms "
-                        "open along one side, doors as wide as the corridor (merge method; needs a "
-                        "plan in metres; about 1.6x slower at 16 Mpx)")
-    r.add_argument("--furniture", action="store_true",
+    r.add_argument("--openings", action=argparse.BooleanOptionalAction, default=None,
+                   help="cut wide openings between wall ends into doors: open cubicles, rooms open "
+                        "along one side, doors as wide as the corridor (default: on for the merge "
+                        "method on a plan in metres; --no-openings turns it off)")
+    r.add_argument("--furniture", action=argparse.BooleanOptionalAction, default=None,
                    help="draw each room over its furniture: blocked pieces short in every direction "
                         "(tables, shelves, also against a wall) that touch only that room join it, so "
-                        "room polygons have no holes for them (merge method; needs a plan in metres)")
+                        "room polygons have no holes for them (default: as --openings; "
+                        "--no-furniture keeps rooms to the walkable pixels)")
     _reading_options(r)
 
     y = sub.add_parser(
@@ -221,8 +222,8 @@ def _demo(args, progress):
     out.mkdir(parents=True, exist_ok=True)
     ns = argparse.Namespace(
         plan=str(sample_path()), output=str(out / "rooms.gpkg"), labels=str(out / "room_labels.tif"),
-        height=str(out / "height.tif"), degree=None, tree=str(out / "tree.json"), method="paper",
-        openings=False, furniture=False, band=None, free_threshold=None, invert=False, pixel_size=None)
+        height=str(out / "height.tif"), degree=None, tree=str(out / "tree.json"), method="merge",
+        openings=None, furniture=None, band=None, free_threshold=None, invert=False, pixel_size=None)
     result = _rooms(ns, progress)
     rooms = result.layers["rooms"]
     print(f"sample: {result.plan!r}")

@@ -16,7 +16,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, _check_needs_pixel_size, segment_rooms
+from .rooms import Rooms, _check_needs_pixel_size, _method_options, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -150,7 +150,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress=None):
+def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -160,13 +160,16 @@ def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress
         Room method, see :data:`indoortopo.rooms.METHODS`; the default
         ``"merge"`` gets the plan's metres per pixel (when its units are
         metres) so that it can treat furniture-sized blocked specks as floor.
-    openings : bool, default False
+    openings : bool, optional
         Also cut wide openings between wall ends into doors (open cubicles,
         rooms open along one side); needs a plan in metres.  See
-        :func:`indoortopo.rooms.segment_rooms`.
-    furniture : bool, default False
+        :func:`indoortopo.rooms.segment_rooms`.  Default: on for the merge
+        method on a plan in metres.
+    furniture : bool, optional
         Draw each room over the furniture in it and against its walls (the
-        room polygons then cover it); needs a plan in metres.
+        room polygons then cover it, so their areas add up to the free area
+        plus that furniture); needs a plan in metres.  Default: as
+        ``openings``.
     progress : callable, optional
         ``progress(fraction, message)``; return ``False`` to cancel.
 
@@ -186,6 +189,9 @@ def rooms_job(plan, *, method="merge", openings=False, furniture=False, progress
     True
     """
     _check_plan(plan)
+    scaled = plan.metres_per_pixel is not None and "pixel_size" in _method_options(method)
+    openings = scaled if openings is None else bool(openings)
+    furniture = scaled if furniture is None else bool(furniture)
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
         raise ArgumentError(

@@ -50,15 +50,24 @@ class Pyramid:
     free : ndarray of bool, shape (rows, cols)
         True where the plan is walkable.
     height : ndarray of int32, shape (rows, cols)
-        Number of layers each pixel survives (0 on blocked pixels).
+        Number of layers each pixel survives (0 on blocked pixels), computed
+        on first use (a job that segments a cut plan, ``openings=True``, may
+        never need the plan's own).
     levels : int
         Number of non-empty layers, ``height.max()`` (computed on first use).
     """
 
     free: np.ndarray
-    height: np.ndarray
-    _padded: np.ndarray = field(repr=False)
     _mask: np.ndarray = field(repr=False)  # the free mask padded with blocked pixels, uint8
+
+    @cached_property
+    def _padded(self):
+        """The heights with a border of blocked (0) pixels: shape (rows + 2, cols + 2)."""
+        return _kernels.chessboard_height(self._mask, numba.get_num_threads())
+
+    @cached_property
+    def height(self):
+        return self._padded[1:-1, 1:-1]
 
     @cached_property
     def levels(self):
@@ -146,6 +155,7 @@ def contraction_pyramid(free):
     Returns
     -------
     Pyramid
+        Its heights are computed on first use, by :func:`height_map`'s passes.
 
     Examples
     --------
@@ -157,10 +167,7 @@ def contraction_pyramid(free):
     (3, 3)
     """
     free = _validate.free_mask(free)
-    mask = _kernels.pad(free)
-    padded = _kernels.chessboard_height(mask, numba.get_num_threads())
-    height = padded[1:-1, 1:-1]
-    return Pyramid(free=free, height=height, _padded=padded, _mask=mask)
+    return Pyramid(free=free, _mask=_kernels.pad(free))
 
 
 def threshold_components(height, tau):

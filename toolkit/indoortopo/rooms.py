@@ -67,14 +67,18 @@ class Rooms:
     Attributes
     ----------
     labels : ndarray of int32, shape (rows, cols)
-        Room id 1..n of every free pixel, 0 on blocked pixels.
+        Room id 1..n of every free pixel, 0 on blocked pixels (except the
+        furniture drawn into a room, ``furniture=True``).
     count : int
         Number of rooms ``n``.
     rep : ndarray of int64, shape (n, 2)
         (row, col) of a representative pixel of each room: the centre of its
         highest kernel, always inside the room.
     area : ndarray of int64, shape (n,)
-        Pixels per room.
+        Pixels per room (its labelled pixels).
+    walkable : ndarray of int64, shape (n,)
+        Free pixels per room: ``area`` without the furniture drawn in.  They
+        add up to the free pixels of the plan.
     max_height : ndarray of int32, shape (n,)
         Highest height in each room (layers).
     kernel_level : ndarray of int32, shape (n,)
@@ -94,6 +98,7 @@ class Rooms:
     kernels: tuple
     doors: Doors
     method: str
+    walkable: np.ndarray
 
     @property
     def adjacency(self):
@@ -118,7 +123,7 @@ METHODS = {"paper": _paper, "merge": _methods.merge_kernels}
 """Room methods by name: ``f(pyramid, tree, **options) -> room index (0..) of every kernel``."""
 
 
-def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furniture=False, **options):
+def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furniture=None, **options):
     """Segment the free space into rooms and find the doors between them.
 
     Parameters
@@ -133,21 +138,23 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furnitu
         rooms of their own (slanted-wall staircases, corridor widenings,
         pockets beside furniture) join their neighbours, see
         :func:`indoortopo._methods.merge_kernels`.
-    openings : bool, default False
+    openings : bool, optional
         Also cut wide openings between wall ends (open cubicles, rooms open
         along one side, doors as wide as the corridor) so that they become
-        doors; needs the method option ``pixel_size``.  The plan is
+        doors; needs the method option ``pixel_size``.  Default: on when
+        ``pixel_size`` is given.  The plan is
         segmented with the openings narrowed by virtual wall pixels, which
         then join a neighbouring room; door lines are measured on the plan
         itself.  ``Rooms.kernels`` then refer to the tree of the cut plan.
         See :mod:`indoortopo._openings` for the rules.
-    furniture : bool, default False
+    furniture : bool, optional
         Draw each room to its walls over the furniture that stands in it or
         against its walls: blocked pieces that are short in every direction
         (at most 2 m along rows, columns and diagonals, at most 3 m across)
         and touch only this room get its label, so ``labels`` is then
         nonzero on those blocked pixels and ``area`` counts them.  Needs the
-        method option ``pixel_size``.  See :mod:`indoortopo._furniture`.
+        method option ``pixel_size``; default: on when it is given.  See
+        :mod:`indoortopo._furniture`.
     **options
         Options of the method (``"merge"``: ``persistence``, ``saddle_low``,
         ``saddle_high``, ``pocket``, ``contact``, ``pixel_size``,
@@ -195,6 +202,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furnitu
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
+    scaled = options.get("pixel_size") is not None
+    openings = scaled if openings is None else bool(openings)
+    furniture = scaled if furniture is None else bool(furniture)
     if openings or furniture:
         what = "openings" if openings else "furniture"
         _check_needs_pixel_size(method, what)
@@ -210,7 +220,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=False, furnitu
 
         labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count)
         if labels is not r.labels:
-            r = replace(r, labels=labels, area=r.area + added)
+            r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
 
 
@@ -257,7 +267,8 @@ def _with_openings(pyramid, method, options, pixel_size):
     labels = r.labels  # the cut tree's own array, not shared with the caller
     _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
     area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
-    return replace(r, area=area.astype(np.int64))
+    area = area.astype(np.int64)
+    return replace(r, area=area, walkable=area)
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
@@ -305,7 +316,8 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_ma
     members = [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
     doors = _doors(tree, lut, n, pyramid._mask if door_mask is None else door_mask)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
-                 kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method)
+                 kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method,
+                 walkable=area)
 
 
 def _doors(tree, lut, n, fp):

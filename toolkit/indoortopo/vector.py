@@ -140,14 +140,17 @@ def _frame(columns, geometry, crs, transform):
 
 
 def room_layer(rooms, *, transform, crs):
-    """Room polygons with id, area, perimeter, max_height, kernel_lvl, door_count.
+    """Room polygons with id, area, walkable, perimeter, max_height, kernel_lvl, door_count.
 
-    ``area`` and ``perimeter`` are in map units; ``max_height`` is in layers.
+    ``area`` (of the polygon), ``walkable`` (its free pixels, without the
+    furniture drawn in) and ``perimeter`` are in map units; ``max_height``
+    is in layers.
     """
     geoms = _polygons(rooms.labels, rooms.count, transform)
     return _frame({
         "room_id": np.arange(1, rooms.count + 1, dtype=np.int64),
         "area": np.array([g.area for g in geoms]),
+        "walkable": rooms.walkable * abs(transform.a * transform.e - transform.b * transform.d),
         "perimeter": np.array([g.length for g in geoms]),
         "max_height": rooms.max_height.astype(np.int64),
         "kernel_lvl": rooms.kernel_level.astype(np.int64),

@@ -32,20 +32,20 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "<p>Segments a floorplan raster into rooms and finds the doors between them with the "
         "contraction pyramid (height = chessboard distance to the nearest wall; rooms are "
         "the basins of the component tree, doors the narrow passages between them).</p>"
-        "<p><b>Rooms</b>: polygons with room_id, area, perimeter (map units), max_height, "
-        "kernel_lvl, door_count. <b>Doors</b>: lines from wall to wall with door_id, room_a, "
+        "<p><b>Rooms</b>: polygons with room_id, area, walkable (the area without the furniture "
+        "drawn in), perimeter (map units), max_height, kernel_lvl, door_count. <b>Doors</b>: lines from wall to wall with door_id, room_a, "
         "room_b, width (map units), clearance. <b>Adjacency</b>: the room graph, one line per "
         "door from room A through the door to room B. <b>Labels</b> (optional): a GeoTIFF "
         "with the room id of every walkable pixel (0 = blocked).</p>"
-        "<p><b>Cut wide openings</b>: also turn openings as wide as the room behind them "
-        "(open cubicles, rooms open along one side, doors as wide as the corridor) into doors, "
-        "from wall end to wall end. Needs a plan in metres (a projected CRS or Pixel size) "
-        "and the merge method; takes about 1.6 times as long.</p>"
+        "<p><b>Cut wide openings</b> (on by default): also turn openings as wide as the room "
+        "behind them (open cubicles, rooms open along one side, doors as wide as the corridor) "
+        "into doors, from wall end to wall end. Applies to the merge method on a plan in metres "
+        "(a projected CRS or Pixel size) and is skipped otherwise.</p>"
         "<p><b>Draw rooms over their furniture</b>: blocked pieces that are short in every "
         "direction (tables, shelves, also against a wall; at most 2 m along rows, columns and "
         "diagonals and 3 m across) and touch only one room join that room, so its polygon "
-        "has no holes or bites for them. Its area then counts them. Needs a plan in metres "
-        "and the merge method.</p>"
+        "has no holes or bites for them. Its area then counts them. On by default; applies "
+        "like the openings. Turn it off to keep rooms to the walkable pixels.</p>"
     )
 
     #: Room methods offered (indoortopo.rooms.METHODS), the default first.
@@ -58,10 +58,10 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             defaultValue=0))
         self.addParameter(QgsProcessingParameterBoolean(
             self.OPENINGS, "Cut wide openings between wall ends into doors (merge method, plan in metres)",
-            defaultValue=False))
+            defaultValue=True))
         self.addParameter(QgsProcessingParameterBoolean(
             self.FURNITURE, "Draw rooms over their furniture (merge method, plan in metres)",
-            defaultValue=False))
+            defaultValue=True))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -77,8 +77,9 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         from indoortopo.jobs import rooms_job
 
         method = self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
-        openings = self.parameterAsBoolean(parameters, self.OPENINGS, context)
-        furniture = self.parameterAsBoolean(parameters, self.FURNITURE, context)
+        # checked = where it applies (merge method, plan in metres), as the toolkit's default
+        openings = None if self.parameterAsBoolean(parameters, self.OPENINGS, context) else False
+        furniture = None if self.parameterAsBoolean(parameters, self.FURNITURE, context) else False
         result = rooms_job(plan, method=method, openings=openings, furniture=furniture, progress=progress)
         result.layers  # noqa: B018 - vectorise inside the job's progress/cancel window
         return result
