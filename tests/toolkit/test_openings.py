@@ -129,18 +129,23 @@ def test_virtual_walls_leave_the_middle_open():
 
 
 @settings(max_examples=100, deadline=None)
-@given(arrays(bool, st.tuples(st.integers(1, 9), st.integers(1, 12))), st.data())
-def test_counts_from_prefix_sums_equal_direct_counts(free, data):
-    pre = _openings._prefix(free)
-    y = data.draw(st.integers(0, free.shape[0] - 1))
-    a = data.draw(st.integers(-3, free.shape[1] + 3))
-    b = data.draw(st.integers(-3, free.shape[1] + 3))
-    lo, hi = max(a, 0), min(b, free.shape[1])
-    assert _openings._all(pre, y, a, b) == (lo < hi and bool(free[y, lo:hi].all()))
-    if 0 <= a <= b <= free.shape[1]:
-        assert _openings._share(pre, y, a, b) == pytest.approx(free[y, a:b].sum() / max(b - a, 1))
+@given(arrays(bool, st.tuples(st.integers(1, 9), st.integers(1, 40))), st.data())
+def test_word_counts_equal_direct_counts(free, data):
+    flat, words = _openings._words(free)
+    rows, cols = free.shape
+    y = data.draw(st.integers(0, rows - 1))
+    a = data.draw(st.integers(-3, cols + 3))
+    b = data.draw(st.integers(-3, cols + 3))
+    lo, hi = max(a, 0), min(b, cols)
+    assert _openings._all_free(flat, words, cols, cols, y, a, b) == (lo < hi and bool(free[y, lo:hi].all()))
+    if 0 <= a <= b <= cols:
+        assert _openings._free_in(flat, words, y * cols + a, y * cols + b) == free[y, a:b].sum()
+        for value in (True, False):
+            stop = _openings._skip(flat, words, y * cols + a, y * cols + b, value) - y * cols
+            run = np.flatnonzero(free[y, a:b] != value)
+            assert stop == (a + run[0] if run.size else b)
     t = np.empty(free.shape[::-1], dtype=bool)
-    _openings._transpose_into(free, t)
+    _openings._transpose_into(free, t)  # the big-endian fallback of _transposed
     np.testing.assert_array_equal(t, free.T)
 
 

@@ -30,12 +30,18 @@ are walls.  It is cut when
 
 Of the chords that overlap within ``reach_m`` rows, only the shortest is
 kept (the one across the opening, not those slanting into the jambs).
+
+The search reads the mask eight pixels (one 8-byte word) at a time where it
+is uniform, and counts the free pixels of a chord's neighbourhood a word at
+a time.  The columns are searched as the rows of the transposed mask
+(transposed in blocks of 8 x 8 pixels), and the walls are found from the
+runs of blocked pixels of the rows, joined into components.
 """
+
+import sys
 
 import numba as nb
 import numpy as np
-
-from .clean import _SMALL, _small_state
 
 __all__ = []
 
@@ -53,46 +59,79 @@ BEYOND = 1.0  # past the wall ends the space in front reaches this many chord le
 GAP = 0.25  # the cut leaves this share of the chord open, in its middle
 
 
-@_jit
-def _all(pre, y, a, b):
-    """All of free[y, a:b] (clipped to the row) is free, from the row prefix sums; an empty range is not."""
-    a = max(a, 0)
-    b = min(b, pre.shape[1] - 1)
-    return a < b and np.int64(pre[y, b]) - np.int64(pre[y, a]) == b - a
+_ONES = np.uint64(0x0101010101010101)  # eight free pixels, read as one word
 
 
-@_jit
-def _share(pre, y, a, b):
-    return (np.int64(pre[y, b]) - np.int64(pre[y, a])) / max(b - a, 1)
+def _words(f):
+    """The pixels of the C-contiguous mask ``f``, flat, as bytes and as 8-byte words (the tail is bytes only).
 
-
-@_pjit
-def _prefix_rows(free, pre):
-    rows, cols = free.shape
-    for r in nb.prange(rows):
-        n = 0
-        pre[r, 0] = 0
-        for c in range(cols):
-            n += free[r, c]
-            pre[r, c + 1] = n
-
-
-def _prefix(free):
-    """Free pixels before each position of every row: shape (rows, cols + 1).
-
-    Counting a chord's neighbourhood then costs two reads per line instead
-    of one per pixel.
+    The kernels below read a row eight pixels at a time where it is all free
+    or all blocked (most of a plan), and count free pixels a word at a time.
     """
-    rows, cols = free.shape
-    pre = np.empty((rows, cols + 1), dtype=np.uint16 if cols < 65535 else np.int32)
-    _prefix_rows(free, pre)
-    return pre
+    flat = f.reshape(-1).view(np.uint8)
+    return flat, flat[:flat.size // 8 * 8].view(np.uint64)
 
 
 @_jit
-def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
-    """Whether the run free[y, x1:x2+1] is a chord across an opening (see the module notes)."""
-    rows = free.shape[0]
+def _skip(flat, words, p, end, value):
+    """The first position in ``p .. end - 1`` whose pixel is not ``value`` (free if True); ``end`` if none."""
+    full = _ONES if value else np.uint64(0)
+    while p < end:
+        if (p & 7) == 0 and p + 8 <= end and words[p >> 3] == full:
+            p += 8
+        elif (flat[p] != 0) != value:
+            return p
+        else:
+            p += 1
+    return end
+
+
+@_jit
+def _free_in(flat, words, p, q):
+    """Free pixels at flat positions ``p .. q - 1``."""
+    n = 0
+    while p < q:
+        if (p & 7) == 0 and p + 8 <= q:
+            n += np.int64((words[p >> 3] * _ONES) >> np.uint64(56))  # the sum of the eight 0/1 bytes
+            p += 8
+        else:
+            n += flat[p]
+            p += 1
+    return n
+
+
+@_jit
+def _all_free(flat, words, stride, cols, y, a, b):
+    """All of row ``y``, columns ``a .. b - 1`` clipped to the row, is free; an empty range is not.
+
+    Row ``y`` starts at flat position ``y * stride``.
+    """
+    a = max(a, 0)
+    b = min(b, cols)
+    if a >= b:
+        return False
+    p = y * stride + a
+    q = y * stride + b
+    while p < q:
+        if (p & 7) == 0 and p + 8 <= q:
+            if words[p >> 3] != _ONES:
+                return False
+            p += 8
+        elif not flat[p]:
+            return False
+        else:
+            p += 1
+    return True
+
+
+@_jit
+def _accept(flat, words, stride, rows, cols, y, x1, x2, reach, depth, beyond, front):
+    """Whether the run of free pixels ``x1 .. x2`` of row ``y`` is a chord across an opening (see the module notes).
+
+    ``flat`` and ``words`` hold the mask (see :func:`_words`), a row every
+    ``stride`` bytes; the free pixels of a range are counted directly, with
+    clipped to the row.
+    """
     n = x2 - x1 + 1
     for side in (-1, 1):
         ok = True
@@ -100,7 +139,7 @@ def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
             ends = False
             for k in range(1, reach + 1):
                 yy = y + side * k
-                if 0 <= yy < rows and free[yy, jx]:
+                if 0 <= yy < rows and flat[yy * stride + jx]:
                     ends = True
                     break
             if not ends:
@@ -112,8 +151,9 @@ def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
         wide = True
         for k in range(reach + 1, reach + 1 + max(1, int(front * n))):
             yy = y + side * k
-            if not (0 <= yy < rows and _all(pre, yy, x1 - far, x1)
-                    and _all(pre, yy, x2 + 1, x2 + 1 + far) and _share(pre, yy, x1, x2 + 1) > 0.9):
+            if not (0 <= yy < rows and _all_free(flat, words, stride, cols, yy, x1 - far, x1)
+                    and _all_free(flat, words, stride, cols, yy, x2 + 1, x2 + 1 + far)
+                    and _free_in(flat, words, yy * stride + x1, yy * stride + x2 + 1) / n > 0.9):
                 wide = False
                 break
         if not wide:
@@ -122,21 +162,16 @@ def _accept(free, pre, y, x1, x2, reach, depth, beyond, front):
             y2 = y - side * d
             if not (0 <= y2 < rows):
                 break
-            if _share(pre, y2, x1, x2 + 1) < 0.3:
+            if _free_in(flat, words, y2 * stride + x1, y2 * stride + x2 + 1) / n < 0.3:
                 if d > depth * n:
                     return True
                 break
-            if _all(pre, y2, x1 - reach, x1) and _all(pre, y2, x2 + 1, x2 + 1 + reach):
+            if (_all_free(flat, words, stride, cols, y2, x1 - reach, x1)
+                    and _all_free(flat, words, stride, cols, y2, x2 + 1, x2 + 1 + reach)):
                 if d <= reach:
                     return True
                 break
     return False
-
-
-@_jit
-def _is_wall(state, t, y, x):
-    """Whether blocked pixel (y, x) of the plan (of its transpose if ``t``) is a wall, not a small speck."""
-    return (state[x, y] if t else state[y, x]) != _SMALL
 
 
 @_pjit
@@ -154,52 +189,225 @@ def _transpose_into(a, out):
                     out[c, r] = a[r, c]
 
 
-def _chords(free, state, v, lmin, lmax, reach, depth, beyond, front):
-    """Accepted chords along the rows (``v`` False) or columns: (k, 3) int64 of line, first, last pixel.
+_BYTE_MASKS = (np.uint64(0x00000000FFFFFFFF), np.uint64(0x0000FFFF0000FFFF), np.uint64(0x00FF00FF00FF00FF))
 
-    Columns are searched as the rows of the transposed mask, so that memory
-    is read in order; ``state`` (``_SMALL`` on small blocked components) is
-    only read at the chords' ends and stays as it is.
+
+@_jit
+def _load8(flat, words, p):
+    """The eight bytes at flat positions ``p .. p + 7`` as one little-endian word, wherever ``p`` falls."""
+    q = p >> 3
+    o = p & 7
+    if o == 0:
+        return words[q]
+    if q + 1 < words.shape[0]:
+        return (words[q] >> np.uint64(8 * o)) | (words[q + 1] << np.uint64(64 - 8 * o))
+    w = np.uint64(0)
+    for k in range(8):
+        w |= np.uint64(flat[p + k]) << np.uint64(8 * k)
+    return w
+
+
+@_pjit
+def _transpose_words(flat, words, rows, cols, out, owords, stride):
+    """``out`` (flat, rows of ``stride`` bytes, a multiple of 8) gets the transpose of the (rows, cols) mask
+    ``flat``, in blocks of 8 x 8 pixels transposed as eight words."""
+    rb = rows // 8
+    cb = cols // 8
+    tile = 8  # blocks of rows per task: 64 rows, read 8 bytes at a time, stay in the cache
+    for ti in nb.prange((rb + tile - 1) // tile):
+        a = np.empty(8, dtype=np.uint64)
+        for bj in range(cb):
+            c0 = bj * 8
+            for bi in range(ti * tile, min(ti * tile + tile, rb)):
+                r0 = bi * 8
+                for k in range(8):
+                    a[k] = _load8(flat, words, (r0 + k) * cols + c0)
+                for step in range(3):  # swap the off-diagonal 4 x 4, then 2 x 2, then 1 x 1 blocks
+                    half = 4 >> step
+                    shift = np.uint64(8 * half)
+                    mask = _BYTE_MASKS[step]
+                    for i in range(8):
+                        if i & half == 0:
+                            t = ((a[i] >> shift) ^ a[i + half]) & mask
+                            a[i] ^= t << shift
+                            a[i + half] ^= t
+                for k in range(8):
+                    owords[((c0 + k) * stride + r0) >> 3] = a[k]
+    for r in range(rows):  # the last rows and columns, short of a block
+        for c in range(cb * 8 if r < rb * 8 else 0, cols):
+            out[c * stride + r] = flat[r * cols + c]
+
+
+def _transposed(free):
+    """The transpose of ``free`` as ``_words`` of a buffer with rows padded to 8 bytes, and that row length."""
+    rows, cols = free.shape
+    stride = -(-rows // 8) * 8
+    buf = np.empty(cols * stride, dtype=np.uint8)
+    if sys.byteorder == "little":
+        _transpose_words(*_words(free), rows, cols, buf, buf.view(np.uint64), stride)
+    else:
+        _transpose_into(free, buf.reshape(cols, stride)[:, :rows].view(bool))
+    return buf, buf.view(np.uint64), stride
+
+
+def _chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond, front):
+    """Accepted chords along the rows of a mask: (k, 3) int64 of row, first, last pixel, in scan order.
+
+    The mask has ``nlines`` rows of ``npos`` pixels, a row every ``stride``
+    bytes of ``flat`` (see :func:`_words`).  Whether the chords' ends are
+    walls is left to the caller (see :func:`_wall_finder`).
     """
-    f = free
-    if v:
-        f = np.empty(free.shape[::-1], dtype=free.dtype)
-        _transpose_into(free, f)
-    nlines, npos = f.shape
     found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
     count = np.zeros(nlines, dtype=np.int64)
-    _find_chords(f, _prefix(f), state, v, lmin, lmax, reach, depth, beyond, front, found, count)
+    _find_chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond, front, found, count)
     line = np.repeat(np.arange(nlines, dtype=np.int64), count)
     slot = np.arange(line.size) - np.repeat(np.cumsum(count) - count, count)
     return np.c_[line, found[line, slot]]
 
 
 @_pjit
-def _find_chords(f, pre, state, t, lmin, lmax, reach, depth, beyond, front, found, count):
-    """Record the accepted chords of every row of ``f`` in ``found`` and ``count`` (see :func:`_chords`).
-
-    ``t``: ``f`` is the transposed plan, so the wall at ``f[y, x]`` is ``state[x, y]``.
-    """
-    rows, cols = f.shape
+def _find_chords(flat, words, stride, rows, cols, lmin, lmax, reach, depth, beyond, front, found, count):
+    """Record the accepted chords of every row of the mask in ``found`` and ``count`` (see :func:`_chords`)."""
     for y in nb.prange(rows):
-        x = 0
-        while x < cols:
-            if not f[y, x]:
-                x += 1
-                continue
-            x1 = x
-            while x < cols and f[y, x]:
-                x += 1
-            x2 = x - 1
+        p = y * stride
+        end = p + cols
+        while p < end:
+            p = _skip(flat, words, p, end, False)
+            if p == end:
+                break
+            q = _skip(flat, words, p, end, True)
+            x1 = p - y * stride
+            x2 = q - 1 - y * stride
+            p = q
             n = x2 - x1 + 1
             if n < lmin or n > lmax or x1 == 0 or x2 == cols - 1:
                 continue
-            if not (_is_wall(state, t, y, x1 - 1) and _is_wall(state, t, y, x2 + 1)):
-                continue
-            if count[y] < found.shape[1] and _accept(f, pre, y, x1, x2, reach, depth, beyond, front):
+            if count[y] < found.shape[1] and _accept(flat, words, stride, rows, cols, y, x1, x2, reach, depth,
+                                                     beyond, front):
                 found[y, count[y], 0] = x1
                 found[y, count[y], 1] = x2
                 count[y] += 1
+
+
+@_pjit
+def _count_blocked_runs(flat, words, rows, cols, first):
+    """``first[y + 1]``: the number of runs of blocked pixels in row ``y``."""
+    for y in nb.prange(rows):
+        p = y * cols
+        end = p + cols
+        n = 0
+        while p < end:
+            p = _skip(flat, words, p, end, True)
+            if p == end:
+                break
+            p = _skip(flat, words, p, end, False)
+            n += 1
+        first[y + 1] = n
+
+
+@_pjit
+def _fill_blocked_runs(flat, words, rows, cols, first, start, stop):
+    """Write the runs of blocked pixels of every row in ``start`` and ``stop``.
+
+    Run ``j`` of row ``y`` (``first[y] <= j < first[y + 1]``, see
+    :func:`_count_blocked_runs`) is columns ``start[j] .. stop[j] - 1``.
+    """
+    for y in nb.prange(rows):
+        p = y * cols
+        end = p + cols
+        j = first[y]
+        while p < end:
+            p = _skip(flat, words, p, end, True)
+            if p == end:
+                break
+            start[j] = p - y * cols
+            p = _skip(flat, words, p, end, False)
+            stop[j] = p - y * cols
+            j += 1
+
+
+@_jit
+def _root(parent, j):
+    """The root of run ``j`` in the union-find forest ``parent`` (which this halves on the way)."""
+    while parent[j] != j:
+        parent[j] = parent[parent[j]]
+        j = parent[j]
+    return j
+
+
+@_jit
+def _wall_runs(first, start, stop, rows, cols, limit):
+    """Per blocked run (see :func:`_fill_blocked_runs`): whether its component is a wall (ndarray of bool).
+
+    A wall is an 8-connected blocked component that touches the image edge
+    or has more than ``limit`` pixels.  The components are the runs of
+    consecutive rows that touch, joined in a union-find forest whose roots
+    are the components' first runs.
+    """
+    m = start.shape[0]
+    parent = np.arange(m)
+    for y in range(1, rows):
+        i, i1 = first[y - 1], first[y]
+        j, j1 = first[y], first[y + 1]
+        while i < i1 and j < j1:
+            if start[j] <= stop[i] and start[i] <= stop[j]:  # they touch, diagonally at least
+                a, b = _root(parent, i), _root(parent, j)
+                if a != b:
+                    parent[max(a, b)] = min(a, b)
+            if stop[i] < stop[j]:
+                i += 1
+            else:
+                j += 1
+    size = np.zeros(m, dtype=np.int64)  # of each component, at its root; over limit on the edge
+    for y in range(rows):
+        for j in range(first[y], first[y + 1]):
+            r = j if parent[j] == j else _root(parent, parent[j])
+            parent[j] = r  # roots come first, so each run now points to its root
+            if y == 0 or y == rows - 1 or start[j] == 0 or stop[j] == cols:
+                size[r] = limit + 1
+            size[r] += stop[j] - start[j]
+    wall = np.empty(m, dtype=np.bool_)
+    for j in range(m):
+        wall[j] = size[parent[j]] > limit
+    return wall
+
+
+@_jit
+def _walls_at(first, start, wall, ys, xs):
+    """Whether each blocked pixel ``(ys[k], xs[k])`` is on a wall run (see :func:`_wall_runs`)."""
+    out = np.empty(ys.shape[0], dtype=np.bool_)
+    for k in range(ys.shape[0]):
+        y, x = ys[k], xs[k]
+        lo, hi = first[y], first[y + 1]  # the last run of the row starting at or before x
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if start[mid] <= x:
+                lo = mid
+            else:
+                hi = mid
+        out[k] = wall[lo]
+    return out
+
+
+def _wall_finder(free, limit):
+    """A function of (rows, cols) of blocked pixels of ``free``: whether each is on a wall (ndarray of bool).
+
+    A wall is a blocked 8-connected component that touches the image edge or
+    has more than ``limit`` pixels, as ``clean._small_state(free, False,
+    limit, True) != _SMALL``; here the components are found from the runs of
+    blocked pixels of the rows, without a search over the pixels.
+    """
+    rows, cols = free.shape
+    flat, words = _words(free)
+    first = np.zeros(rows + 1, dtype=np.int64)
+    _count_blocked_runs(flat, words, rows, cols, first)
+    np.cumsum(first, out=first)
+    start = np.empty(first[-1], dtype=np.int64)
+    stop = np.empty(first[-1], dtype=np.int64)
+    _fill_blocked_runs(flat, words, rows, cols, first, start, stop)
+    wall = _wall_runs(first, start, stop, rows, cols, limit)
+    return lambda ys, xs: _walls_at(first, start, wall, np.asarray(ys, dtype=np.int64),
+                                    np.asarray(xs, dtype=np.int64))
 
 
 @_jit
@@ -248,10 +456,17 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     reach = max(1, int(round(reach_m / pixel_size)))
     # walls: blocked components that touch the image edge or have at least wall_area_m2
     min_pixels = max(1, int(round(wall_area_m2 / pixel_size ** 2)))
-    state = _small_state(free, False, min_pixels - 1, True)
+    free = np.ascontiguousarray(free, dtype=bool)
+    rows, cols = free.shape
+    is_wall = _wall_finder(free, min_pixels - 1)
     parts = []
-    for vertical in (False, True):
-        ch = _chords(free, state, vertical, lmin, lmax, reach, depth, BEYOND, FRONT)
+    # the columns are searched as the rows of the transposed mask, which reads memory in order
+    for vertical, mask in ((False, (*_words(free), cols)), (True, _transposed(free))):
+        nlines, npos = (cols, rows) if vertical else (rows, cols)
+        ch = _chords(*mask, nlines, npos, lmin, lmax, reach, depth, BEYOND, FRONT)
+        line, a, b = ch[:, 0], ch[:, 1] - 1, ch[:, 2] + 1  # the blocked pixels past both ends
+        ys, xs = (np.r_[a, b], np.r_[line, line]) if vertical else (np.r_[line, line], np.r_[a, b])
+        ch = ch[is_wall(ys, xs).reshape(2, -1).all(axis=0)]
         if ch.shape[0]:
             ch = _shortest(ch, reach)
         parts.append(np.c_[np.full(ch.shape[0], int(vertical)), ch])
