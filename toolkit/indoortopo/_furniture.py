@@ -12,6 +12,14 @@ The furniture pixels form 8-connected pieces; a piece that spans at most
 ``extent_m`` (its bounding box) and touches exactly one room joins that
 room.  Pieces between two rooms (the short wall between two doors) and
 long ones (a slanted wall) are left blocked.
+
+Most of a plan is free, and most blocked pixels are in long row runs, so
+the kernels look at as little as they can: one pass over the rows
+(``_candidates``) reads the plan 8 pixels at a time to find the short row
+runs, and only their pixels walk their column and diagonal runs, each run
+walked about once; only the candidates are written.  The pieces are then
+searched from the candidates in row-major order (``_pieces``), and the
+labels are copied only when a piece joins a room.
 """
 
 import numba as nb
@@ -25,119 +33,182 @@ EXTENT_M = 3.0
 
 _jit = nb.njit(cache=True, nogil=True)
 _pjit = nb.njit(cache=True, nogil=True, parallel=True)
+_inline = nb.njit(cache=True, nogil=True, inline="always")  # small helpers of the kernels
+
+
+@_inline
+def _find(words, flat, f, end, value):
+    """The first flat index in ``f..end-1`` whose pixel is ``value``, or ``end``.
+
+    ``flat`` is a boolean image flattened, ``words`` the same buffer read
+    as 8 pixels (bytes of 0 or 1) at a time: a word is searched at once by
+    masking its bytes, the few bytes past the last whole word one by one.
+    """
+    ones = np.uint64(0x0101010101010101)
+    flip = np.uint64(0) if value else ones  # searched bytes become 1
+    while f < end:
+        j = f >> 3
+        if j >= words.size:
+            if flat[f] == value:
+                return f
+            f += 1
+            continue
+        m = (words[j] ^ flip) & (ones << np.uint64(8 * (f & 7)))  # bytes from f on
+        if m:
+            low = m & (~m + np.uint64(1))  # the lowest byte found, as 1 << 8k; then k from the bytes below it
+            return min(end, (j << 3) + np.int64((((low - np.uint64(1)) & ones) * ones) >> np.uint64(56)))
+        f = (j + 1) << 3
+    return end
+
+
+@_inline
+def _short_line(free, r, c, dx, limit, until, short, k):
+    """Whether the run of blocked pixels through (r, c) along (1, dx) is short, remembered for line ``k``.
+
+    Short: at most ``limit`` pixels, both ends free pixels inside the image.
+    ``until[k]`` is the last row of the run of line ``k`` walked so far and
+    ``short[k]`` its answer: rows are visited in increasing order, so a
+    pixel at or above ``until[k]`` on the line belongs to that run.  The walk
+    goes down to the run's end (or ``limit + 1`` pixels), then up.
+    """
+    if until[k] >= r:
+        return short[k]
+    rows, cols = free.shape
+    n = 1
+    y, x = r + 1, c + dx
+    while y < rows and 0 <= x < cols and not free[y, x] and n <= limit:
+        n += 1
+        y += 1
+        x += dx
+    until[k] = y - 1
+    ok = y < rows and 0 <= x < cols and n <= limit
+    if ok:
+        y, x = r - 1, c - dx
+        while y >= 0 and 0 <= x < cols and not free[y, x] and n <= limit:
+            n += 1
+            y -= 1
+            x -= dx
+        ok = y >= 0 and 0 <= x < cols and n <= limit
+    short[k] = ok
+    return ok
 
 
 @_pjit
-def _short_rows_and_columns(free, limit, cand):
-    """Mark in ``cand`` the blocked pixels whose row and column runs are at most ``limit`` and off the edge."""
-    rows, cols = free.shape
-    for r in nb.prange(rows):
-        c = 0
-        while c < cols:
-            if free[r, c]:
-                c += 1
-                continue
-            a = c
-            while c < cols and not free[r, c]:
-                c += 1
-            if a > 0 and c < cols and c - a <= limit:
-                cand[r, a:c] = True
-    block = 64
-    for bi in nb.prange((cols + block - 1) // block):
-        c0 = bi * block
-        c1 = min(c0 + block, cols)
-        start = np.zeros(c1 - c0, dtype=np.int64)  # first blocked row of the open run per column
-        for r in range(rows + 1):
-            for c in range(c0, c1):
-                if r < rows and not free[r, c]:
-                    continue
-                a = start[c - c0]
-                start[c - c0] = r + 1
-                if a < r and (a == 0 or r == rows or r - a > limit):
-                    for y in range(a, r):
-                        cand[y, c] = False
+def _candidates(free, limit, cand, first, last, chunks):
+    """Set in ``cand`` the blocked pixels whose four runs are short; return how many.
 
-
-@_jit
-def _short_diagonals(free, cand, limit):
-    """The (row, col) of the pixels of ``cand`` whose two diagonal runs are short too; clears the others."""
+    ``free`` is C-contiguous; ``cand`` starts all False; ``first[r]`` and
+    ``last[r]`` are set to the columns of row ``r``'s first candidate and
+    one past its last (``cols`` and 0 without any).  The rows are shared out
+    in ``chunks`` bands (any number gives the same result); each band walks
+    its rows in order, finds the short row runs 8 pixels at a time
+    (``_find``) and asks of their pixels the column, then the two diagonals
+    (``_short_line``), remembering each line's last run so that a run is
+    walked about once per band.
+    """
     rows, cols = free.shape
-    out_r = []
-    out_c = []
-    for r in range(rows):
-        for c in range(cols):
-            if not cand[r, c]:
-                continue
-            ok = True
-            for dx in (1, -1):
-                n = 1
-                for s in (1, -1):
-                    y, x = r + s, c + s * dx
-                    while 0 <= y < rows and 0 <= x < cols and not free[y, x] and n <= limit:
-                        n += 1
-                        y += s
-                        x += s * dx
-                    if not (0 <= y < rows and 0 <= x < cols):
-                        n = limit + 1
-                if n > limit:
-                    ok = False
+    flat = free.reshape(-1)
+    words = flat[: flat.size - flat.size % 8].view(np.uint64)
+    nchunks = max(1, min(rows, chunks))
+    found = np.zeros(nchunks, dtype=np.int64)
+    for t in nb.prange(nchunks):
+        r0, r1 = t * rows // nchunks, (t + 1) * rows // nchunks
+        col_until = np.full(cols, -1, dtype=np.int64)
+        col_short = np.zeros(cols, dtype=np.bool_)
+        diag_until = np.full(rows + cols, -1, dtype=np.int64)  # line c - r + rows
+        diag_short = np.zeros(rows + cols, dtype=np.bool_)
+        anti_until = np.full(rows + cols, -1, dtype=np.int64)  # line c + r
+        anti_short = np.zeros(rows + cols, dtype=np.bool_)
+        n = 0
+        for r in range(r0, r1):
+            base = r * cols
+            end = base + cols
+            lo, hi = cols, 0
+            f = base
+            while True:
+                a = _find(words, flat, f, end, False)  # a run of blocked pixels a..f-1
+                if a == end:
                     break
-            if ok:
-                out_r.append(r)
-                out_c.append(c)
-            else:
-                cand[r, c] = False
-    return np.array(out_r, dtype=np.int64), np.array(out_c, dtype=np.int64)
+                f = _find(words, flat, a + 1, end, True)
+                if a == base or f == end or f - a > limit:
+                    continue
+                for x in range(a - base, f - base):
+                    if (_short_line(free, r, x, 0, limit, col_until, col_short, x)
+                            and _short_line(free, r, x, 1, limit, diag_until, diag_short, x - r + rows)
+                            and _short_line(free, r, x, -1, limit, anti_until, anti_short, x + r)):
+                        cand[r, x] = True
+                        lo = min(lo, x)
+                        hi = x + 1
+                        n += 1
+            first[r], last[r] = lo, hi
+        found[t] = n
+    return found.sum()
 
 
 @_jit
-def _assign(labels, out, seen, seeds_r, seeds_c, extent, added):
-    """Label in ``out`` each piece of ``seen`` that spans less than ``extent`` and touches one room.
+def _pieces(labels, seen, first, last, extent, qr, qc, qroom, added):
+    """Search the pieces of ``seen`` (8-connected) in row-major order; keep those that may join a room.
 
-    ``out`` starts as a copy of ``labels``, ``seen`` as the candidates (it is
-    cleared as the pieces are searched); ``added[room]`` counts the pixels
-    each room gains.
+    A piece is kept if it spans less than ``extent`` rows and columns and
+    touches exactly one room.  ``seen`` starts as the candidates and is
+    cleared as the pieces are searched; the seeds are looked for in row-major
+    order between ``first[r]`` and ``last[r]`` (see ``_candidates``), 8
+    pixels at a time (``_find``).  The kept pixels and their room go to the
+    first entries of ``qr``, ``qc`` and ``qroom`` (which hold at least as
+    many entries as there are candidates); ``added[room]`` counts the pixels
+    each room gains.  Candidates are never on the image edge, so all their
+    neighbours are inside.  Returns how many pixels are kept.
     """
     rows, cols = labels.shape
-    n = seeds_r.shape[0]
-    qr = np.empty(n, dtype=np.int64)
-    qc = np.empty(n, dtype=np.int64)
-    for j in range(n):
-        r0, c0 = seeds_r[j], seeds_c[j]
-        if not seen[r0, c0]:
-            continue
-        seen[r0, c0] = False
-        qr[0] = r0
-        qc[0] = c0
-        head, tail = 0, 1
-        room, rooms_seen = 0, 0
-        rmin, rmax, cmin, cmax = r0, r0, c0, c0
-        while head < tail:
-            y = qr[head]
-            x = qc[head]
-            head += 1
-            rmin, rmax, cmin, cmax = min(rmin, y), max(rmax, y), min(cmin, x), max(cmax, x)
-            for dy in (-1, 0, 1):
-                for dx in (-1, 0, 1):
-                    yy, xx = y + dy, x + dx
-                    if not (0 <= yy < rows and 0 <= xx < cols):
-                        continue
-                    lab = labels[yy, xx]
-                    if lab != 0 and lab != room:
-                        rooms_seen += 1
-                        room = lab
-                    elif seen[yy, xx]:
-                        seen[yy, xx] = False
-                        qr[tail] = yy
-                        qc[tail] = xx
-                        tail += 1
-        if rooms_seen == 1 and rmax - rmin < extent and cmax - cmin < extent:
-            added[room] += tail
-            for k in range(tail):
-                out[qr[k], qc[k]] = room
+    flat = seen.reshape(-1)
+    words = flat[: flat.size - flat.size % 8].view(np.uint64)
+    kept = 0
+    for r in range(rows):
+        base = r * cols
+        c = first[r]
+        while True:
+            c = _find(words, flat, base + c, base + last[r], True) - base
+            if c >= last[r]:
+                break
+            seen[r, c] = False
+            qr[kept] = r
+            qc[kept] = c
+            head, tail = kept, kept + 1
+            room, rooms_seen = 0, 0
+            rmin, rmax, cmin, cmax = r, r, c, c
+            while head < tail:
+                y = qr[head]
+                x = qc[head]
+                head += 1
+                rmin, rmax, cmin, cmax = min(rmin, y), max(rmax, y), min(cmin, x), max(cmax, x)
+                for dy in (-1, 0, 1):
+                    for dx in (-1, 0, 1):
+                        yy, xx = y + dy, x + dx
+                        lab = labels[yy, xx]
+                        if lab != 0 and lab != room:  # counts changes of room: 1 only if all are one room
+                            rooms_seen += 1
+                            room = lab
+                        elif seen[yy, xx]:
+                            seen[yy, xx] = False
+                            qr[tail] = yy
+                            qc[tail] = xx
+                            tail += 1
+            if rooms_seen == 1 and rmax - rmin < extent and cmax - cmin < extent:
+                added[room] += tail - kept
+                qroom[kept:tail] = room
+                kept = tail
+            c += 1
+    return kept
 
 
-def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M, count=None):
+@_jit
+def _paint(out, qr, qc, qroom, kept):
+    """Set ``out`` to ``qroom`` at the first ``kept`` pixels (``qr``, ``qc``)."""
+    for k in range(kept):
+        out[qr[k], qc[k]] = qroom[k]
+
+
+def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M, count=None, in_place=False):
     """Room labels with the furniture of each room labelled as the room (see the module notes).
 
     Parameters
@@ -149,11 +220,16 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
         Side of a pixel in metres.
     count : int, optional
         Number of rooms ``n`` (labels 1..n): also return the pixels each gains.
+    in_place : bool, default False
+        Label the furniture in ``labels`` itself instead of a copy (saves a
+        copy of the raster when the caller owns it).
 
     Returns
     -------
     ndarray of int32, shape (rows, cols)
-        ``labels`` with the furniture pixels labelled; ``labels`` is not changed.
+        ``labels`` with the furniture pixels labelled; unless ``in_place``,
+        ``labels`` is not changed (it is returned itself when no piece joins
+        a room).
     added : ndarray of int64, shape (n,)
         Only with ``count``: the furniture pixels each room gains.
 
@@ -171,13 +247,20 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     ([[1, 1], [1, 1]], 0, 0)
     """
     limit = max(1, int(round(run_m / pixel_size)))
-    cand = np.zeros(free.shape, dtype=bool)
-    _short_rows_and_columns(free, limit, cand)
-    seeds_r, seeds_c = _short_diagonals(free, cand, limit)
+    free = np.ascontiguousarray(free, dtype=bool)
+    cand = np.zeros(free.shape, dtype=bool)  # numpy's zeroed pages: only the candidates are touched
+    first = np.empty(free.shape[0], dtype=np.int64)
+    last = np.empty(free.shape[0], dtype=np.int64)
+    total = _candidates(free, limit, cand, first, last, 8 * nb.get_num_threads())
     n = int(labels.max()) if count is None else count
     added = np.zeros(n + 1, dtype=np.int64)
-    if seeds_r.size:
-        out = labels.copy()
-        _assign(labels, out, cand, seeds_r, seeds_c, max(1, int(round(extent_m / pixel_size))), added)
-        labels = out
+    if total:
+        qr = np.empty(total, dtype=np.int32)
+        qc = np.empty(total, dtype=np.int32)
+        qroom = np.empty(total, dtype=labels.dtype)
+        kept = _pieces(labels, cand, first, last, max(1, int(round(extent_m / pixel_size))), qr, qc, qroom, added)
+        if kept:
+            out = labels if in_place else labels.copy()
+            _paint(out, qr, qc, qroom, kept)
+            labels = out
     return labels if count is None else (labels, added[1:])

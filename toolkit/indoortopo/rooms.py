@@ -210,6 +210,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
     r = _with_openings(pyramid, method, options, size) if openings else None
+    own = r is not None  # labels of the cut plan's own tree, not shared with the caller
     if r is None:
         if tree is None:  # not before the openings: they segment a cut plan with its own tree
             tree = component_tree(pyramid)
@@ -218,8 +219,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     if furniture:
         from ._furniture import assign_furniture
 
-        labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count)
-        if labels is not r.labels:
+        own = own or r.labels is not tree.basins  # never write into the caller's tree
+        labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count, in_place=own)
+        if added.any():
             r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
 
