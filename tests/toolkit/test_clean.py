@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
+from scipy import ndimage
 
 import naive
-from indoortopo import clean
+from indoortopo import _runs, clean
 from indoortopo.errors import ArgumentError, FloorplanError
 
 
@@ -165,7 +166,7 @@ def test_small_components_large_limit_and_shapes():
     assert not clean._small_components(mask, 38, keep_edge=True).any()
     np.testing.assert_array_equal(clean._small_components(mask, 39, keep_edge=True), mask)
     big = np.zeros((1100, 1100), dtype=bool)
-    big[:, 1:] = True  # 1.2 M pixels, above the searches' limit: the labelling path
+    big[:, 1:] = True  # 1.2 M pixels in one component
     big[5, 0] = True
     got = clean._small_components(big, 2 ** 21, keep_edge=False)
     np.testing.assert_array_equal(got, big)
@@ -176,3 +177,55 @@ def test_small_components_large_limit_and_shapes():
     got = clean._small_components(big, 2 ** 21, keep_edge=True)
     assert not got[5, 0] and got.sum() == big.sum() - 1
     np.testing.assert_array_equal(clean._small_components(~big, 2 ** 21, keep_edge=True, value=False), got)
+
+
+def _small_by_ndimage(mask, limit, value, keep_edge):
+    """Reference: scipy's 8-connected labelling of ``mask == value``, components of <= limit pixels."""
+    lab, n = ndimage.label(mask == value, structure=np.ones((3, 3), dtype=bool))
+    small = np.bincount(lab.ravel(), minlength=n + 1) <= limit
+    small[0] = False
+    if keep_edge:
+        small[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
+    return small[lab]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 45), st.integers(1, 45), st.sampled_from([0.05, 0.3, 0.5, 0.6, 0.8, 0.97]),
+       st.integers(0, 2 ** 32 - 1), st.sampled_from(["c", "transposed", "strided"]),
+       st.one_of(st.integers(0, 12), st.integers(0, 3000)), st.booleans(), st.booleans())
+def test_runs_small_components_equal_ndimage(rows, cols, density, seed, layout, limit, value, keep_edge):
+    # widths of every remainder mod 8, dense and sparse masks, and views that are not C-contiguous
+    rng = np.random.default_rng(seed)
+    if layout == "c":
+        mask = rng.random((rows, cols)) < density
+    elif layout == "transposed":
+        mask = (rng.random((cols, rows)) < density).T
+    else:
+        mask = (rng.random((2 * rows, 3 * cols)) < density)[1::2, ::3]
+    assert mask.shape == (rows, cols)
+    expected = _small_by_ndimage(mask, limit, value, keep_edge)
+    got = _runs.small_components(mask, limit, value=value, keep_edge=keep_edge)
+    assert got.dtype == bool and got.shape == mask.shape
+    np.testing.assert_array_equal(got, expected)
+    # the pixel test is its complement on the pixels of value
+    ys, xs = np.nonzero(mask == value)
+    large = _runs.large_finder(mask, limit, value=value, keep_edge=keep_edge)(ys, xs)
+    np.testing.assert_array_equal(large, ~expected[ys, xs])
+    # and the cleaning entry point agrees, for either value
+    np.testing.assert_array_equal(clean._small_components(mask, limit, keep_edge=keep_edge, value=value), expected)
+
+
+def test_runs_small_components_shapes():
+    # one row, one column, all of one value, and runs that only touch diagonally
+    for mask in (np.ones((1, 19), bool), np.zeros((23, 1), bool), np.eye(9, dtype=bool)[:, ::-1],
+                 np.tile([True, False], (5, 9))):
+        for value in (False, True):
+            for keep_edge in (False, True):
+                for limit in (0, 1, 5, 9, 100):
+                    np.testing.assert_array_equal(
+                        _runs.small_components(mask, limit, value=value, keep_edge=keep_edge),
+                        _small_by_ndimage(mask, limit, value, keep_edge))
+    diagonal = np.zeros((6, 6), bool)
+    diagonal[[1, 2, 3, 4], [1, 2, 3, 4]] = True
+    np.testing.assert_array_equal(_runs.small_components(diagonal, 4, value=True, keep_edge=True), diagonal)
+    assert not _runs.small_components(diagonal, 3, value=True, keep_edge=True).any()

@@ -12,7 +12,7 @@ from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
-from indoortopo import _openings, synthetic
+from indoortopo import _openings, _runs, synthetic
 
 
 def _walls(free, min_pixels):
@@ -217,11 +217,10 @@ def test_office_plan_at_a_coarser_resolution_gives_the_reference_chords():
 @given(arrays(bool, st.tuples(st.integers(1, 40), st.integers(1, 40)), elements=st.booleans()),
        st.integers(0, 30))
 def test_walls_from_runs_are_the_large_blocked_components(free, limit):
-    from indoortopo.clean import _SMALL, _small_state
-
     ys, xs = np.nonzero(~free)
-    expected = _small_state(free, False, limit, True)[ys, xs] != _SMALL
-    np.testing.assert_array_equal(_openings._wall_finder(free, limit)(ys, xs), expected)
+    expected = _walls(free, limit + 1)[ys, xs]
+    got = _runs.large_finder(free, limit, value=False, keep_edge=True)(ys, xs)
+    np.testing.assert_array_equal(got, expected)
 
 
 @settings(deadline=None, max_examples=100)

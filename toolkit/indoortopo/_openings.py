@@ -35,13 +35,15 @@ The search reads the mask eight pixels (one 8-byte word) at a time where it
 is uniform, and counts the free pixels of a chord's neighbourhood a word at
 a time.  The columns are searched as the rows of the transposed mask
 (transposed in blocks of 8 x 8 pixels), and the walls are found from the
-runs of blocked pixels of the rows, joined into components.
+runs of blocked pixels of the rows, joined into components (:mod:`._runs`).
 """
 
 import sys
 
 import numba as nb
 import numpy as np
+
+from ._runs import _ONES, _skip, _words, large_finder
 
 __all__ = []
 
@@ -57,33 +59,6 @@ DEPTH = 0.9
 FRONT = 0.43  # ... over a depth of this many chord lengths in front of the wall ends (deeper than a door)
 BEYOND = 1.0  # past the wall ends the space in front reaches this many chord lengths
 GAP = 0.25  # the cut leaves this share of the chord open, in its middle
-
-
-_ONES = np.uint64(0x0101010101010101)  # eight free pixels, read as one word
-
-
-def _words(f):
-    """The pixels of the C-contiguous mask ``f``, flat, as bytes and as 8-byte words (the tail is bytes only).
-
-    The kernels below read a row eight pixels at a time where it is all free
-    or all blocked (most of a plan), and count free pixels a word at a time.
-    """
-    flat = f.reshape(-1).view(np.uint8)
-    return flat, flat[:flat.size // 8 * 8].view(np.uint64)
-
-
-@_jit
-def _skip(flat, words, p, end, value):
-    """The first position in ``p .. end - 1`` whose pixel is not ``value`` (free if True); ``end`` if none."""
-    full = _ONES if value else np.uint64(0)
-    while p < end:
-        if (p & 7) == 0 and p + 8 <= end and words[p >> 3] == full:
-            p += 8
-        elif (flat[p] != 0) != value:
-            return p
-        else:
-            p += 1
-    return end
 
 
 @_jit
@@ -255,7 +230,7 @@ def _chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond,
 
     The mask has ``nlines`` rows of ``npos`` pixels, a row every ``stride``
     bytes of ``flat`` (see :func:`_words`).  Whether the chords' ends are
-    walls is left to the caller (see :func:`_wall_finder`).
+    walls is left to the caller (see :func:`._runs.large_finder`).
     """
     found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
     count = np.zeros(nlines, dtype=np.int64)
@@ -287,127 +262,6 @@ def _find_chords(flat, words, stride, rows, cols, lmin, lmax, reach, depth, beyo
                 found[y, count[y], 0] = x1
                 found[y, count[y], 1] = x2
                 count[y] += 1
-
-
-@_pjit
-def _count_blocked_runs(flat, words, rows, cols, first):
-    """``first[y + 1]``: the number of runs of blocked pixels in row ``y``."""
-    for y in nb.prange(rows):
-        p = y * cols
-        end = p + cols
-        n = 0
-        while p < end:
-            p = _skip(flat, words, p, end, True)
-            if p == end:
-                break
-            p = _skip(flat, words, p, end, False)
-            n += 1
-        first[y + 1] = n
-
-
-@_pjit
-def _fill_blocked_runs(flat, words, rows, cols, first, start, stop):
-    """Write the runs of blocked pixels of every row in ``start`` and ``stop``.
-
-    Run ``j`` of row ``y`` (``first[y] <= j < first[y + 1]``, see
-    :func:`_count_blocked_runs`) is columns ``start[j] .. stop[j] - 1``.
-    """
-    for y in nb.prange(rows):
-        p = y * cols
-        end = p + cols
-        j = first[y]
-        while p < end:
-            p = _skip(flat, words, p, end, True)
-            if p == end:
-                break
-            start[j] = p - y * cols
-            p = _skip(flat, words, p, end, False)
-            stop[j] = p - y * cols
-            j += 1
-
-
-@_jit
-def _root(parent, j):
-    """The root of run ``j`` in the union-find forest ``parent`` (which this halves on the way)."""
-    while parent[j] != j:
-        parent[j] = parent[parent[j]]
-        j = parent[j]
-    return j
-
-
-@_jit
-def _wall_runs(first, start, stop, rows, cols, limit):
-    """Per blocked run (see :func:`_fill_blocked_runs`): whether its component is a wall (ndarray of bool).
-
-    A wall is an 8-connected blocked component that touches the image edge
-    or has more than ``limit`` pixels.  The components are the runs of
-    consecutive rows that touch, joined in a union-find forest whose roots
-    are the components' first runs.
-    """
-    m = start.shape[0]
-    parent = np.arange(m)
-    for y in range(1, rows):
-        i, i1 = first[y - 1], first[y]
-        j, j1 = first[y], first[y + 1]
-        while i < i1 and j < j1:
-            if start[j] <= stop[i] and start[i] <= stop[j]:  # they touch, diagonally at least
-                a, b = _root(parent, i), _root(parent, j)
-                if a != b:
-                    parent[max(a, b)] = min(a, b)
-            if stop[i] < stop[j]:
-                i += 1
-            else:
-                j += 1
-    size = np.zeros(m, dtype=np.int64)  # of each component, at its root; over limit on the edge
-    for y in range(rows):
-        for j in range(first[y], first[y + 1]):
-            r = j if parent[j] == j else _root(parent, parent[j])
-            parent[j] = r  # roots come first, so each run now points to its root
-            if y == 0 or y == rows - 1 or start[j] == 0 or stop[j] == cols:
-                size[r] = limit + 1
-            size[r] += stop[j] - start[j]
-    wall = np.empty(m, dtype=np.bool_)
-    for j in range(m):
-        wall[j] = size[parent[j]] > limit
-    return wall
-
-
-@_jit
-def _walls_at(first, start, wall, ys, xs):
-    """Whether each blocked pixel ``(ys[k], xs[k])`` is on a wall run (see :func:`_wall_runs`)."""
-    out = np.empty(ys.shape[0], dtype=np.bool_)
-    for k in range(ys.shape[0]):
-        y, x = ys[k], xs[k]
-        lo, hi = first[y], first[y + 1]  # the last run of the row starting at or before x
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if start[mid] <= x:
-                lo = mid
-            else:
-                hi = mid
-        out[k] = wall[lo]
-    return out
-
-
-def _wall_finder(free, limit):
-    """A function of (rows, cols) of blocked pixels of ``free``: whether each is on a wall (ndarray of bool).
-
-    A wall is a blocked 8-connected component that touches the image edge or
-    has more than ``limit`` pixels, as ``clean._small_state(free, False,
-    limit, True) != _SMALL``; here the components are found from the runs of
-    blocked pixels of the rows, without a search over the pixels.
-    """
-    rows, cols = free.shape
-    flat, words = _words(free)
-    first = np.zeros(rows + 1, dtype=np.int64)
-    _count_blocked_runs(flat, words, rows, cols, first)
-    np.cumsum(first, out=first)
-    start = np.empty(first[-1], dtype=np.int64)
-    stop = np.empty(first[-1], dtype=np.int64)
-    _fill_blocked_runs(flat, words, rows, cols, first, start, stop)
-    wall = _wall_runs(first, start, stop, rows, cols, limit)
-    return lambda ys, xs: _walls_at(first, start, wall, np.asarray(ys, dtype=np.int64),
-                                    np.asarray(xs, dtype=np.int64))
 
 
 @_jit
@@ -458,7 +312,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     min_pixels = max(1, int(round(wall_area_m2 / pixel_size ** 2)))
     free = np.ascontiguousarray(free, dtype=bool)
     rows, cols = free.shape
-    is_wall = _wall_finder(free, min_pixels - 1)
+    is_wall = large_finder(free, min_pixels - 1, value=False, keep_edge=True)
     parts = []
     # the columns are searched as the rows of the transposed mask, which reads memory in order
     for vertical, mask in ((False, (*_words(free), cols)), (True, _transposed(free))):

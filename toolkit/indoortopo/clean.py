@@ -11,11 +11,10 @@ All functions take a (rows, cols) boolean mask (True = walkable) and return
 a new one; the input is not changed.
 """
 
-import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from . import _validate
+from . import _runs, _validate
 from .errors import ArgumentError
 
 __all__ = ["remove_specks", "close_gaps", "clean_free", "SPECK_AREA_M2", "GAP_WIDTH_M"]
@@ -57,131 +56,14 @@ def _small_components(mask, max_pixels, *, keep_edge, value=True):
 
     With ``keep_edge``, components that touch the image edge are not small.
     ``value=False`` finds small components of the False pixels (blocked
-    specks of a free mask) without inverting ``mask``.
+    specks of a free mask) without inverting ``mask``.  See
+    :func:`._runs.small_components`.
     """
     mask = np.ascontiguousarray(mask, dtype=bool)
     limit = int(min(max(np.floor(max_pixels), 0), mask.size))
     if limit == 0:
         return np.zeros(mask.shape, dtype=bool)
-    if limit > _SEARCH_LIMIT:  # the searches' queues would be large: label everything instead
-        lab, n = ndimage.label(mask == value, structure=_EIGHT)
-        area = np.bincount(lab.ravel(), minlength=n + 1)
-        small = area <= limit
-        small[0] = False
-        if keep_edge:
-            small[np.unique(np.r_[lab[0], lab[-1], lab[:, 0], lab[:, -1]])] = False
-        return small[lab]
-    return _small_state(mask, bool(value), limit, keep_edge) == _SMALL
-
-
-def _small_state(mask, value, limit, keep_edge):
-    """Per pixel of ``mask``: ``_SMALL`` on the small components of ``mask == value``, else not (uint8).
-
-    Pixels of large components are ``_BIG`` or 0 (only the parts a search
-    reached are marked).  The array is allocated by numpy (large allocations
-    get huge pages there, so the first touch is several times cheaper than
-    from compiled code).
-    """
-    state = np.zeros(mask.shape, dtype=np.uint8)
-    _small_kernel(mask, value, limit, keep_edge, _seeds(mask, value), state)
-    return state
-
-
-_SEARCH_LIMIT = 1 << 20
-
-_SMALL = 2
-_BIG = 3
-
-
-@nb.njit(cache=True, nogil=True, parallel=True)
-def _seeds(mask, value):
-    """Flat indices of the pixels of ``mask == value`` without such a W, NW, N or NE neighbour.
-
-    The top-left pixel of every component is one of them.  The test is
-    written out in both passes: as a compiled helper function it made the
-    pass 1.3 times slower, even inlined.
-    """
-    rows, cols = mask.shape
-    count = np.zeros(rows + 1, dtype=np.int64)
-    for r in nb.prange(rows):
-        n = 0
-        for c in range(cols):
-            if mask[r, c] == value and not (c > 0 and mask[r, c - 1] == value) and not (r > 0 and (
-                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
-                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
-                n += 1
-        count[r + 1] = n
-    for r in range(rows):
-        count[r + 1] += count[r]
-    out = np.empty(count[rows], dtype=np.int64)
-    for r in nb.prange(rows):
-        j = count[r]
-        if count[r + 1] == j:
-            continue
-        for c in range(cols):
-            if mask[r, c] == value and not (c > 0 and mask[r, c - 1] == value) and not (r > 0 and (
-                    mask[r - 1, c] == value or (c > 0 and mask[r - 1, c - 1] == value)
-                    or (c + 1 < cols and mask[r - 1, c + 1] == value))):
-                out[j] = r * cols + c
-                j += 1
-    return out
-
-
-@nb.njit(cache=True, nogil=True)
-def _small_kernel(mask, value, limit, keep_edge, seeds, state):
-    """Mark the small components in ``state`` (see :func:`_small_state` and :func:`_small_components`).
-
-    A breadth-first search from each seed (the top-left pixels of the
-    components, in scan order) is abandoned as soon as it passes ``limit``
-    pixels, reaches the edge (with ``keep_edge``) or meets a pixel already
-    found big: everything it reached is then big.  A search that ends
-    within ``limit`` has found a whole small component.  Each search stops
-    after ``limit`` pixels, so the cost is the small components plus at
-    most ``limit`` pixels per seed of a large one, unlike a full labelling
-    that must also walk the large components.
-    """
-    rows, cols = mask.shape
-    qr = np.empty(limit + 9, dtype=np.int64)
-    qc = np.empty(limit + 9, dtype=np.int64)
-    for k in range(seeds.shape[0]):
-        r = seeds[k] // cols
-        c = seeds[k] % cols
-        if state[r, c]:
-            continue
-        state[r, c] = 1
-        qr[0] = r
-        qc[0] = c
-        head = 0
-        tail = 1
-        big = False
-        while head < tail and not big:
-            y = qr[head]
-            x = qc[head]
-            head += 1
-            if keep_edge and (y == 0 or x == 0 or y == rows - 1 or x == cols - 1):
-                big = True
-                break
-            for dy in (-1, 0, 1):
-                yy = y + dy
-                if yy < 0 or yy >= rows:
-                    continue
-                for dx in (-1, 0, 1):
-                    xx = x + dx
-                    if xx < 0 or xx >= cols or mask[yy, xx] != value:
-                        continue
-                    s = state[yy, xx]
-                    if s == _BIG:
-                        big = True
-                    elif s == 0:
-                        state[yy, xx] = 1
-                        qr[tail] = yy
-                        qc[tail] = xx
-                        tail += 1
-            if tail > limit:
-                big = True
-        mark = _BIG if big else _SMALL
-        for j in range(tail):
-            state[qr[j], qc[j]] = mark
+    return _runs.small_components(mask, limit, value=bool(value), keep_edge=keep_edge)
 
 
 def _speck_pixels(pixel_size, max_area_m2):
@@ -233,8 +115,8 @@ def remove_specks(free, *, pixel_size, max_area_m2=SPECK_AREA_M2, blocked=True, 
     -----
     Both passes label the original mask, so a blocked speck inside a free
     speck is judged on its own.  If removing free specks would leave no free
-    pixel, they are kept.  Cost: two linear scans (a breadth-first search
-    from each component, abandoned once it is larger than a speck).
+    pixel, they are kept.  Cost: two scans of the mask (the runs of pixels
+    of each row, joined into components where they touch).
 
     Examples
     --------
