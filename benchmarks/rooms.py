@@ -4,8 +4,9 @@ Prints ratios measured in this run (targets from the foundation issue):
 
 1. in memory, a 4000 x 4000 synthetic office floor of 0.05 m pixels:
    :func:`indoortopo.jobs.rooms_job` with its defaults, as ``indoortopo
-   rooms`` runs it (heights, component tree, the merge method with its
-   speck check, rooms, doors and adjacency) within 1x one
+   rooms`` runs it (the chords of the wide openings, heights and component
+   tree of the cut plan, the merge method with its speck check, rooms, doors
+   and adjacency, furniture drawn in) within 1x one
    ``scipy.ndimage.distance_transform_cdt``; vectorising reported apart;
    peak memory of the job under 40 bytes per pixel;
 2. end to end, ``indoortopo rooms PLAN.tif -o OUT.gpkg`` as a process within
@@ -32,7 +33,7 @@ from scipy import ndimage
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
-from indoortopo import io, synthetic  # noqa: E402
+from indoortopo import _furniture, _openings, io, synthetic  # noqa: E402
 from indoortopo.pyramid import contraction_pyramid  # noqa: E402
 from indoortopo.jobs import rooms_job  # noqa: E402
 from indoortopo.rooms import segment_rooms  # noqa: E402
@@ -53,9 +54,18 @@ def best(fn, repeat):
 
 
 def job(free):
-    """The rooms job as ``indoortopo rooms`` runs it on a plan of 0.05 m pixels (vectorising apart)."""
-    r = rooms_job(io.floorplan_from_array(free, pixel_size=PIXEL_SIZE))
-    return r.pyramid, r.tree, r.rooms
+    """The rooms job as ``indoortopo rooms`` runs it on a plan of 0.05 m pixels (vectorising apart).
+
+    Its defaults there cut the wide openings and segment the cut plan, so the
+    plan's own tree (``RoomsResult.tree``, built on demand) is not part of it.
+    """
+    return rooms_job(io.floorplan_from_array(free, pixel_size=PIXEL_SIZE)).rooms
+
+
+def _heights(free):
+    p = contraction_pyramid(free)
+    p.height  # noqa: B018 - computed on first use
+    return p
 
 
 def cdt(free):
@@ -137,20 +147,27 @@ def main():
     pairs = [(best(lambda: cdt(free), 1)[0], best(lambda: job(free), 1)) for _ in range(args.repeat)]
     t_cdt = min(c for c, _ in pairs)
     t_job = min(j for _, (j, _) in pairs)
-    p, tree, rooms = pairs[-1][1][1]
+    rooms = pairs[-1][1][1]
     median_ratio = float(np.median([j / c for c, (j, _) in pairs]))
-    t_h, _ = best(lambda: contraction_pyramid(free), args.repeat)
-    t_tree, _ = best(lambda: component_tree(p), args.repeat)
-    t_rooms, _ = best(lambda: segment_rooms(p, tree=tree, pixel_size=PIXEL_SIZE), args.repeat)
+    # the stages of the job: the chord search, then heights, tree and rooms of the cut plan
+    t_cut, (cut, _) = best(lambda: _openings.cut_openings(free, pixel_size=PIXEL_SIZE), args.repeat)
+    t_h, p = best(lambda: _heights(cut), args.repeat)
+    t_tree, tree = best(lambda: component_tree(p), args.repeat)
+    t_rooms, _ = best(lambda: segment_rooms(p, tree=tree, pixel_size=PIXEL_SIZE, openings=False,
+                                            furniture=False), args.repeat)
+    t_furn, _ = best(lambda: _furniture.assign_furniture(rooms.labels, free, pixel_size=PIXEL_SIZE),
+                     args.repeat)
     t_vec, layers = best(lambda: room_layers(rooms, transform=Affine(0.05, 0, 0, 0, -0.05, 0), crs=None), 1)
     res = {"size": n, "rooms": rooms.count, "doors": rooms.doors.count, "tree_nodes": tree.n_nodes,
            "cdt_s": t_cdt, "job_s": t_job, "job_over_cdt": t_job / t_cdt, "median_paired_ratio": median_ratio,
-           "height_s": t_h, "tree_s": t_tree, "rooms_s": t_rooms, "vectorise_s": t_vec}
+           "openings_s": t_cut, "height_s": t_h, "tree_s": t_tree, "rooms_s": t_rooms,
+           "furniture_s": t_furn, "vectorise_s": t_vec}
     print(f"plan {n} x {n}: {rooms.count} rooms, {rooms.doors.count} doors, {tree.n_nodes} tree nodes")
     print(f"  one distance_transform_cdt      {t_cdt:7.3f} s")
     print(f"  rooms job in memory             {t_job:7.3f} s  = {t_job / t_cdt:.2f} x cdt   (target <= 1; "
           f"median of {args.repeat} paired runs {median_ratio:.2f} x)")
-    print(f"    heights {t_h:.3f} s, tree {t_tree:.3f} s, rooms+doors (merge, specks) {t_rooms:.3f} s")
+    print(f"    chords {t_cut:.3f} s; of the cut plan: heights {t_h:.3f} s, tree {t_tree:.3f} s, "
+          f"rooms+doors (merge, specks) {t_rooms:.3f} s; furniture {t_furn:.3f} s")
     print(f"  vectorising (rooms, doors, adjacency) {t_vec:.3f} s = {t_vec / t_cdt:.2f} x cdt")
     bpp = memory(n)
     res["bytes_per_pixel"] = bpp
