@@ -209,7 +209,7 @@ def test_runs_small_components_equal_ndimage(rows, cols, density, seed, layout, 
     np.testing.assert_array_equal(got, expected)
     # the pixel test is its complement on the pixels of value
     ys, xs = np.nonzero(mask == value)
-    large = _runs.large_finder(mask, limit, value=value, keep_edge=keep_edge)(ys, xs)
+    large = _runs.components(mask, value).large_at(ys, xs, limit, keep_edge=keep_edge)
     np.testing.assert_array_equal(large, ~expected[ys, xs])
     # and the cleaning entry point agrees, for either value
     np.testing.assert_array_equal(clean._small_components(mask, limit, keep_edge=keep_edge, value=value), expected)

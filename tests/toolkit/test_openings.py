@@ -163,3 +163,33 @@ def test_openings_and_furniture_are_the_default_in_metres():
     assert rooms_job(floorplan_from_array(free, pixel_size=PX)).rooms.count == 5
     assert rooms_job(floorplan_from_array(free)).rooms.count < 5
     assert rooms_job(floorplan_from_array(free, pixel_size=PX), openings=False).rooms.count < 5
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 89), st.integers(0, 301), st.integers(1, 3), st.integers(1, 3)),
+                max_size=40))
+def test_specks_of_the_cut_plan_come_from_the_plans_components(blobs):
+    """The cut plan's specks (merge fills them) equal a fresh search of the cut plan."""
+    from indoortopo import _methods, clean
+
+    free = cubicles()
+    for r, c, h, w in blobs:  # specks anywhere, also touching the openings' chords
+        free[r:r + h, c:c + w] = False
+    cut, chords, blocked = _openings.cut_plan(free, pixel_size=PX)
+    rr, cc = _openings.virtual_walls(chords)
+    for area in (0.0025, 0.25, 1.0):
+        shared = _methods.cut_specks(blocked, rr, cc, pixel_size=PX, specks_m2=area, persistence=1)
+        np.testing.assert_array_equal(shared, clean._blocked_specks(cut, pixel_size=PX, max_area_m2=area))
+    assert _methods.cut_specks(blocked, rr, cc, pixel_size=None) is None
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_specks_of_cut_office_plans_come_from_the_plans_components(seed):
+    from indoortopo import _methods, clean, synthetic
+
+    free = synthetic.office_floor((300, 400), seed=seed, furniture=0.6, pillars=1.0, noise=1.0).free
+    cut, chords, blocked = _openings.cut_plan(free, pixel_size=PX)
+    rr, cc = _openings.virtual_walls(chords)
+    shared = _methods.cut_specks(blocked, rr, cc, pixel_size=PX)
+    np.testing.assert_array_equal(shared, clean._blocked_specks(cut, pixel_size=PX, max_area_m2=0.25))
+    assert chords.shape[0] and shared.any()

@@ -219,7 +219,7 @@ def test_office_plan_at_a_coarser_resolution_gives_the_reference_chords():
 def test_walls_from_runs_are_the_large_blocked_components(free, limit):
     ys, xs = np.nonzero(~free)
     expected = _walls(free, limit + 1)[ys, xs]
-    got = _runs.large_finder(free, limit, value=False, keep_edge=True)(ys, xs)
+    got = _runs.components(free, False).large_at(ys, xs, limit, keep_edge=True)
     np.testing.assert_array_equal(got, expected)
 
 

@@ -154,7 +154,7 @@ def group_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
 
 def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_LOW,
                   saddle_high=SADDLE_HIGH, pocket=POCKET, contact=None, pixel_size=None,
-                  specks_m2=SPECKS_M2):
+                  specks_m2=SPECKS_M2, _specks=None):
     """Rooms as groups of kernels: merge kernels that are not rooms of their own.
 
     Parameters
@@ -191,6 +191,9 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
         (chairs, pillars, sensor speckle; see
         :func:`indoortopo.clean.remove_specks`).  The room labels stay on the
         plan's free pixels.  ``None`` or 0 turns it off.
+    _specks : ndarray of bool, shape (rows, cols), optional
+        Those specks, when the caller has them already (see
+        :func:`cut_specks`); private.
 
     Returns
     -------
@@ -218,7 +221,8 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
     specks = None
     if pixel_size is not None and specks_m2:
         from . import clean
-        specks = clean._blocked_specks(pyramid.free, pixel_size=pixel_size, max_area_m2=specks_m2)
+        specks = _specks if _specks is not None else clean._blocked_specks(
+            pyramid.free, pixel_size=pixel_size, max_area_m2=specks_m2)
     opts = dict(persistence=persistence, saddle_low=saddle_low, saddle_high=saddle_high,
                 pocket=pocket, contact=contact)
     if specks is not None and specks.any():
@@ -237,3 +241,37 @@ def _transfer(tree, tree2, room2):
     lut = np.zeros(tree2.n_kernels + 1, dtype=np.int64)
     lut[1:] = room2 + 1
     return lut[tree2.basins[rep[:, 0], rep[:, 1]]] - 1
+
+
+def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
+    """The blocked specks :func:`merge_kernels` fills on a plan cut by virtual walls, from the plan's.
+
+    Parameters
+    ----------
+    blocked : indoortopo._runs.Components
+        The blocked components of the plan before the cut.
+    rr, cc : ndarray of int64, shape (m,)
+        The virtual wall pixels: free in the plan, blocked in the cut plan.
+    pixel_size, specks_m2
+        As for :func:`merge_kernels` (other options are ignored).
+
+    Returns
+    -------
+    ndarray of bool, shape (rows, cols), or None
+        None when specks are not filled (no ``pixel_size`` or no ``specks_m2``).
+
+    Notes
+    -----
+    Each piece of virtual wall touches the wall at an end of its chord (see
+    :mod:`indoortopo._openings`), so in the cut plan it belongs to a wall, and
+    a speck of the plan that it touches joins that wall.  Every other
+    component is the same in both plans.  So the specks of the cut plan are
+    those of the plan less the ones next to a virtual wall pixel, and the
+    blocked pixels need not be searched again.
+    """
+    if pixel_size is None or not specks_m2:
+        return None
+    from . import clean
+
+    limit = clean._limit(clean._speck_pixels(pixel_size, specks_m2), blocked.shape)
+    return blocked.small(limit, keep_edge=True, exclude=blocked.touching(rr, cc))

@@ -43,7 +43,7 @@ import sys
 import numba as nb
 import numpy as np
 
-from ._runs import _ONES, _skip, _words, large_finder
+from ._runs import _ONES, _skip, _words, components
 
 __all__ = []
 
@@ -230,7 +230,7 @@ def _chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond,
 
     The mask has ``nlines`` rows of ``npos`` pixels, a row every ``stride``
     bytes of ``flat`` (see :func:`_words`).  Whether the chords' ends are
-    walls is left to the caller (see :func:`._runs.large_finder`).
+    walls is left to the caller (see :meth:`._runs.Components.large_at`).
     """
     found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
     count = np.zeros(nlines, dtype=np.int64)
@@ -287,8 +287,7 @@ def _shortest(chords, reach):
     return chords[keep]
 
 
-def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH_M,
-                 reach_m=REACH_M, wall_area_m2=WALL_AREA_M2, depth=DEPTH):
+def cut_openings(free, *, pixel_size, **options):
     """The free mask with every wide opening narrowed to a quarter of its width.
 
     Parameters
@@ -296,6 +295,9 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     free : ndarray of bool, shape (rows, cols)
     pixel_size : float
         Side of a pixel in metres.
+    **options
+        ``min_width_m``, ``max_width_m``, ``reach_m``, ``wall_area_m2``,
+        ``depth`` (see the module notes; defaults from this module).
 
     Returns
     -------
@@ -305,6 +307,20 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
         The cut chords: ``vertical`` (0 along a row, 1 along a column),
         line index, first and last pixel along the line.
     """
+    return cut_plan(free, pixel_size=pixel_size, **options)[:2]
+
+
+def cut_plan(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH_M,
+             reach_m=REACH_M, wall_area_m2=WALL_AREA_M2, depth=DEPTH):
+    """:func:`cut_openings`, and the blocked components of ``free`` it found the walls with.
+
+    Returns
+    -------
+    cut, chords
+        As :func:`cut_openings`.
+    blocked : indoortopo._runs.Components
+        The 8-connected components of the blocked pixels of ``free``.
+    """
     lmin = max(2, int(round(min_width_m / pixel_size)))
     lmax = max(lmin, int(round(max_width_m / pixel_size)))
     reach = max(1, int(round(reach_m / pixel_size)))
@@ -312,7 +328,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     min_pixels = max(1, int(round(wall_area_m2 / pixel_size ** 2)))
     free = np.ascontiguousarray(free, dtype=bool)
     rows, cols = free.shape
-    is_wall = large_finder(free, min_pixels - 1, value=False, keep_edge=True)
+    blocked = components(free, False)
     parts = []
     # the columns are searched as the rows of the transposed mask, which reads memory in order
     for vertical, mask in ((False, (*_words(free), cols)), (True, _transposed(free))):
@@ -320,7 +336,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
         ch = _chords(*mask, nlines, npos, lmin, lmax, reach, depth, BEYOND, FRONT)
         line, a, b = ch[:, 0], ch[:, 1] - 1, ch[:, 2] + 1  # the blocked pixels past both ends
         ys, xs = (np.r_[a, b], np.r_[line, line]) if vertical else (np.r_[line, line], np.r_[a, b])
-        ch = ch[is_wall(ys, xs).reshape(2, -1).all(axis=0)]
+        ch = ch[blocked.large_at(ys, xs, min_pixels - 1, keep_edge=True).reshape(2, -1).all(axis=0)]
         if ch.shape[0]:
             ch = _shortest(ch, reach)
         parts.append(np.c_[np.full(ch.shape[0], int(vertical)), ch])
@@ -328,7 +344,7 @@ def cut_openings(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_W
     cut = free.copy()
     rr, cc = virtual_walls(chords)
     cut[rr, cc] = False
-    return cut, chords
+    return cut, chords, blocked
 
 
 def virtual_walls(chords):

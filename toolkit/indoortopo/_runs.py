@@ -13,15 +13,18 @@ So the components are found without visiting pixels one by one:
 2. the runs of each pair of consecutive rows are walked side by side, and
    those that touch are joined in a union-find forest (each run points to a
    run of its component, the first one at the root);
-3. the sizes of the runs are summed at the roots.  With ``keep_edge`` a
-   component with a run on the image edge is counted as larger than any
-   limit.
+3. the sizes of the runs are summed at the roots, and whether a run is on
+   the image edge is noted there.
 
 The cost is one read of the mask plus a few steps per run, whatever the
 size of the components; there is no queue and no labelled image.  Used by
 :mod:`.clean` (specks: the small components, painted run by run) and
-:mod:`._openings` (walls: is this blocked pixel on a large component).
+:mod:`._openings` (walls: is this blocked pixel on a large component), and
+by the rooms of a cut plan, whose specks are the plan's less those that a
+virtual wall joins to a wall (:meth:`Components.touching`).
 """
+
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
@@ -131,7 +134,7 @@ def _root(parent, j):
 
 
 @_jit
-def _components(first, start, stop, rows, cols, limit, keep_edge):
+def _components(first, start, stop, rows, cols):
     """Join the runs (see :func:`_runs`) into 8-connected components.
 
     Returns
@@ -139,8 +142,9 @@ def _components(first, start, stop, rows, cols, limit, keep_edge):
     root : ndarray of int64, shape (m,)
         The first run of each run's component.
     size : ndarray of int64, shape (m,)
-        At each root, the pixels of its component; more than ``limit`` if
-        ``keep_edge`` and the component touches the image edge.
+        At each root, the pixels of its component.
+    edge : ndarray of bool, shape (m,)
+        At each root, whether its component touches the image edge.
     """
     m = start.shape[0]
     root = np.arange(m)
@@ -157,40 +161,136 @@ def _components(first, start, stop, rows, cols, limit, keep_edge):
             else:
                 j += 1
     size = np.zeros(m, dtype=np.int64)
+    edge = np.zeros(m, dtype=np.bool_)
     for y in range(rows):
         for j in range(first[y], first[y + 1]):
             r = j if root[j] == j else _root(root, root[j])
             root[j] = r  # roots come first, so each run now points to its root
-            if keep_edge and (y == 0 or y == rows - 1 or start[j] == 0 or stop[j] == cols):
-                size[r] = limit + 1
             size[r] += stop[j] - start[j]
-    return root, size
+            if y == 0 or y == rows - 1 or start[j] == 0 or stop[j] == cols:
+                edge[r] = True
+    return root, size, edge
+
+
+@_jit
+def _small_roots(size, edge, limit, keep_edge, exclude):
+    """Per run, at the roots: whether its component is small (see :meth:`Components.small`)."""
+    return (size <= limit) & ~(edge & keep_edge) & ~exclude
 
 
 @_pjit
-def _paint(first, start, stop, root, size, limit, out):
-    """Set ``out`` (rows, cols) True on the runs whose component has at most ``limit`` pixels."""
+def _paint(first, start, stop, root, small, out):
+    """Set ``out`` (rows, cols) True on the runs whose root is ``small``."""
     for y in nb.prange(out.shape[0]):
         for j in range(first[y], first[y + 1]):
-            if size[root[j]] <= limit:
+            if small[root[j]]:
                 out[y, start[j]:stop[j]] = True
 
 
 @_jit
-def _large_at(first, start, root, size, limit, ys, xs):
-    """Whether the component of the run holding each pixel ``(ys[k], xs[k])`` has more than ``limit`` pixels."""
+def _run_at(first, start, stop, y, x):
+    """The run of row ``y`` holding column ``x``, or -1."""
+    lo, hi = first[y], first[y + 1]  # the last run of the row starting at or before x
+    if lo == hi or start[lo] > x:
+        return -1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if start[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo if x < stop[lo] else -1
+
+
+@_jit
+def _large_at(first, start, stop, root, small, ys, xs):
+    """Whether the component of each pixel ``(ys[k], xs[k])`` (of the runs' value) is not small."""
     out = np.empty(ys.shape[0], dtype=np.bool_)
     for k in range(ys.shape[0]):
-        y, x = ys[k], xs[k]
-        lo, hi = first[y], first[y + 1]  # the last run of the row starting at or before x
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if start[mid] <= x:
-                lo = mid
-            else:
-                hi = mid
-        out[k] = size[root[lo]] > limit
+        j = _run_at(first, start, stop, ys[k], xs[k])
+        out[k] = not small[root[j]]
     return out
+
+
+@_jit
+def _touching(first, start, stop, root, rows, cols, ys, xs):
+    """Per run, at the roots: whether its component has a pixel 8-adjacent to one of ``(ys, xs)``."""
+    out = np.zeros(start.shape[0], dtype=np.bool_)
+    for k in range(ys.shape[0]):
+        for y in range(max(ys[k] - 1, 0), min(ys[k] + 2, rows)):
+            for x in range(max(xs[k] - 1, 0), min(xs[k] + 2, cols)):
+                j = _run_at(first, start, stop, y, x)
+                if j >= 0:
+                    out[root[j]] = True
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Components:
+    """The 8-connected components of the pixels of one value of a mask, as runs.
+
+    Attributes
+    ----------
+    shape : tuple of int
+        ``(rows, cols)`` of the mask.
+    first, start, stop : ndarray of int64
+        The runs, see :func:`_runs`.
+    root, size, edge : ndarray
+        Their components, see :func:`_components`.
+    """
+
+    shape: tuple
+    first: np.ndarray
+    start: np.ndarray
+    stop: np.ndarray
+    root: np.ndarray
+    size: np.ndarray
+    edge: np.ndarray
+
+    def _small(self, limit, keep_edge, exclude):
+        if exclude is None:
+            exclude = np.zeros(self.size.shape, dtype=bool)
+        return _small_roots(self.size, self.edge, np.int64(limit), bool(keep_edge), exclude)
+
+    def small(self, limit, *, keep_edge, exclude=None):
+        """ndarray of bool, shape (rows, cols): True on the components of at most ``limit`` pixels.
+
+        With ``keep_edge`` a component that touches the image edge is never
+        small; ``exclude`` (per run, read at the roots, e.g. from
+        :meth:`touching`) marks components that are not small either.
+        """
+        out = np.zeros(self.shape, dtype=bool)  # numpy's zeroed pages cost nothing until painted
+        _paint(self.first, self.start, self.stop, self.root, self._small(limit, keep_edge, exclude), out)
+        return out
+
+    def large_at(self, ys, xs, limit, *, keep_edge):
+        """ndarray of bool, shape (k,): whether each pixel ``(ys[k], xs[k])`` of the value is on a component
+        that is not small (pixels of the other value give unspecified answers)."""
+        return _large_at(self.first, self.start, self.stop, self.root, self._small(limit, keep_edge, None),
+                         np.asarray(ys, dtype=np.int64), np.asarray(xs, dtype=np.int64))
+
+    def touching(self, ys, xs):
+        """ndarray of bool, shape (m,): per run, at the roots, whether the component has a pixel
+        8-adjacent to (or at) one of the pixels ``(ys, xs)``."""
+        return _touching(self.first, self.start, self.stop, self.root, *self.shape,
+                         np.asarray(ys, dtype=np.int64), np.asarray(xs, dtype=np.int64))
+
+
+def components(mask, value):
+    """The 8-connected components of ``mask == value``: :class:`Components`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> mask = np.zeros((4, 6), dtype=bool)
+    >>> mask[1, 1] = mask[2, 2] = mask[1, 4] = True
+    >>> c = components(mask, True)
+    >>> int(c.small(1, keep_edge=True).sum()), int(c.small(2, keep_edge=True).sum())
+    (1, 3)
+    """
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    first, start, stop = _runs(mask, bool(value))
+    return Components(mask.shape, first, start, stop, *_components(first, start, stop, *mask.shape))
 
 
 def small_components(mask, limit, *, value, keep_edge):
@@ -211,36 +311,4 @@ def small_components(mask, limit, *, value, keep_edge):
     ndarray of bool, shape (rows, cols)
         True on the small components.
     """
-    mask = np.ascontiguousarray(mask, dtype=bool)
-    value = bool(value)
-    first, start, stop = _runs(mask, value)
-    root, size = _components(first, start, stop, *mask.shape, limit, bool(keep_edge))
-    out = np.zeros(mask.shape, dtype=bool)  # numpy's zeroed pages cost nothing until painted
-    _paint(first, start, stop, root, size, limit, out)
-    return out
-
-
-def large_finder(mask, limit, *, value, keep_edge):
-    """A test of pixels of ``mask == value``: is each on a component that is not small.
-
-    Parameters
-    ----------
-    mask : array_like of bool, shape (rows, cols)
-    limit, value, keep_edge
-        As for :func:`small_components`.
-
-    Returns
-    -------
-    callable
-        ``f(ys, xs)`` with ``ys``, ``xs`` array_like of int, shape (k,),
-        the rows and columns of pixels of ``mask == value`` (others give
-        unspecified answers), returns an ndarray of bool, shape (k,): True
-        where the pixel's component has more than ``limit`` pixels (or
-        touches the image edge, with ``keep_edge``), that is where
-        :func:`small_components` is False.
-    """
-    mask = np.ascontiguousarray(mask, dtype=bool)
-    first, start, stop = _runs(mask, bool(value))
-    root, size = _components(first, start, stop, *mask.shape, limit, bool(keep_edge))
-    return lambda ys, xs: _large_at(first, start, root, size, limit, np.asarray(ys, dtype=np.int64),
-                                    np.asarray(xs, dtype=np.int64))
+    return components(mask, value).small(limit, keep_edge=keep_edge)

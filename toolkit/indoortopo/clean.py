@@ -60,10 +60,15 @@ def _small_components(mask, max_pixels, *, keep_edge, value=True):
     :func:`._runs.small_components`.
     """
     mask = np.ascontiguousarray(mask, dtype=bool)
-    limit = int(min(max(np.floor(max_pixels), 0), mask.size))
+    limit = _limit(max_pixels, mask.shape)
     if limit == 0:
         return np.zeros(mask.shape, dtype=bool)
     return _runs.small_components(mask, limit, value=bool(value), keep_edge=keep_edge)
+
+
+def _limit(max_pixels, shape):
+    """Largest small component in whole pixels, for a limit in (fractional) pixels and a mask shape."""
+    return int(min(max(np.floor(max_pixels), 0), shape[0] * shape[1]))
 
 
 def _speck_pixels(pixel_size, max_area_m2):

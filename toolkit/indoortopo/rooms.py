@@ -229,7 +229,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
 def _method_options(method):
     """Names of the options of a room method (after ``pyramid, tree``)."""
     _validate.choice(method, tuple(METHODS), "method")
-    return list(inspect.signature(METHODS[method]).parameters)[2:]
+    return [p for p in list(inspect.signature(METHODS[method]).parameters)[2:] if not p.startswith("_")]
 
 
 def _check_needs_pixel_size(method, what="openings"):
@@ -258,12 +258,14 @@ def _with_openings(pyramid, method, options, pixel_size):
     """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`); None if none."""
     from . import _openings
 
-    cut, chords = _openings.cut_openings(pyramid.free, pixel_size=pixel_size)
+    cut, chords, blocked = _openings.cut_plan(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:
         return None
     rr, cc = _openings.virtual_walls(chords)
     pyr = contraction_pyramid(cut)
     tree = component_tree(pyr)
+    if METHODS[method] is _methods.merge_kernels:  # the specks of the cut plan, from the plan's components
+        options = dict(options, _specks=_methods.cut_specks(blocked, rr, cc, **options))
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
     labels = r.labels  # the cut tree's own array, not shared with the caller
