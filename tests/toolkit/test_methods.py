@@ -106,6 +106,8 @@ def test_bad_options(option, value, match):
 def test_unknown_options():
     with pytest.raises(ArgumentError, match="method 'merge' has no option 'speck'"):
         segment_rooms(two_rooms(), method="merge", speck=1)
+    with pytest.raises(ArgumentError, match="method 'merge' has no option '_specks'"):  # private
+        segment_rooms(two_rooms(), method="merge", _specks=None)
     with pytest.raises(ArgumentError, match="method 'paper' has no option 'pocket'.*none"):
         segment_rooms(two_rooms(), method="paper", pocket=0.2)
 
