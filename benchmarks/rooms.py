@@ -14,7 +14,7 @@ Prints ratios measured in this run (targets from the foundation issue):
 3. the 16 unfurnished ipa maps (../shared/data/rooms/ipa, skipped when
    absent): all of them in under 1 s of compute.
 
-Usage: python benchmarks/rooms.py [--size 4000] [--repeat 7]
+Usage: python benchmarks/rooms.py [--size 4000] [--repeat 15]
 """
 
 import argparse
@@ -135,7 +135,7 @@ def ipa_maps(repeat):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=4000)
-    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--repeat", type=int, default=15, help="pairs of cdt and job runs (the box is noisy: more pairs, steadier bests)")
     ap.add_argument("--json", help="also write the figures to this JSON file")
     args = ap.parse_args()
     n = args.size
