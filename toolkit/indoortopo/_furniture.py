@@ -25,6 +25,8 @@ labels are copied only when a piece joins a room.
 import numba as nb
 import numpy as np
 
+from ._runs import _skip
+
 __all__ = []
 
 #: Defaults, measured on the furnished IPA maps (benchmarks/segmentation.py).
@@ -34,31 +36,6 @@ EXTENT_M = 3.0
 _jit = nb.njit(cache=True, nogil=True)
 _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 _inline = nb.njit(cache=True, nogil=True, inline="always")  # small helpers of the kernels
-
-
-@_inline
-def _find(words, flat, f, end, value):
-    """The first flat index in ``f..end-1`` whose pixel is ``value``, or ``end``.
-
-    ``flat`` is a boolean image flattened, ``words`` the same buffer read
-    as 8 pixels (bytes of 0 or 1) at a time: a word is searched at once by
-    masking its bytes, the few bytes past the last whole word one by one.
-    """
-    ones = np.uint64(0x0101010101010101)
-    flip = np.uint64(0) if value else ones  # searched bytes become 1
-    while f < end:
-        j = f >> 3
-        if j >= words.size:
-            if flat[f] == value:
-                return f
-            f += 1
-            continue
-        m = (words[j] ^ flip) & (ones << np.uint64(8 * (f & 7)))  # bytes from f on
-        if m:
-            low = m & (~m + np.uint64(1))  # the lowest byte found, as 1 << 8k; then k from the bytes below it
-            return min(end, (j << 3) + np.int64((((low - np.uint64(1)) & ones) * ones) >> np.uint64(56)))
-        f = (j + 1) << 3
-    return end
 
 
 @_inline
@@ -102,7 +79,7 @@ def _candidates(free, limit, cand, first, last, chunks):
     one past its last (``cols`` and 0 without any).  The rows are shared out
     in ``chunks`` bands (any number gives the same result); each band walks
     its rows in order, finds the short row runs 8 pixels at a time
-    (``_find``) and asks of their pixels the column, then the two diagonals
+    (``_runs._skip``) and asks of their pixels the column, then the two diagonals
     (``_short_line``), remembering each line's last run so that a run is
     walked about once per band.
     """
@@ -126,10 +103,10 @@ def _candidates(free, limit, cand, first, last, chunks):
             lo, hi = cols, 0
             f = base
             while True:
-                a = _find(words, flat, f, end, False)  # a run of blocked pixels a..f-1
+                a = _skip(flat, words, f, end, True)  # a run of blocked pixels a..f-1
                 if a == end:
                     break
-                f = _find(words, flat, a + 1, end, True)
+                f = _skip(flat, words, a + 1, end, False)
                 if a == base or f == end or f - a > limit:
                     continue
                 for x in range(a - base, f - base):
@@ -153,7 +130,7 @@ def _pieces(labels, seen, first, last, extent, qr, qc, qroom, added):
     touches exactly one room.  ``seen`` starts as the candidates and is
     cleared as the pieces are searched; the seeds are looked for in row-major
     order between ``first[r]`` and ``last[r]`` (see ``_candidates``), 8
-    pixels at a time (``_find``).  The kept pixels and their room go to the
+    pixels at a time (``_runs._skip``).  The kept pixels and their room go to the
     first entries of ``qr``, ``qc`` and ``qroom`` (which hold at least as
     many entries as there are candidates); ``added[room]`` counts the pixels
     each room gains.  Candidates are never on the image edge, so all their
@@ -167,7 +144,7 @@ def _pieces(labels, seen, first, last, extent, qr, qc, qroom, added):
         base = r * cols
         c = first[r]
         while True:
-            c = _find(words, flat, base + c, base + last[r], True) - base
+            c = _skip(flat, words, base + c, base + last[r], False) - base
             if c >= last[r]:
                 break
             seen[r, c] = False
