@@ -16,7 +16,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, _check_needs_pixel_size, _method_options, segment_rooms
+from .rooms import Rooms, _check_needs_pixel_size, _default_steps, _method_options, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -189,9 +189,8 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     True
     """
     _check_plan(plan)
-    scaled = plan.metres_per_pixel is not None and "pixel_size" in _method_options(method)
-    openings = scaled if openings is None else bool(openings)
-    furniture = scaled if furniture is None else bool(furniture)
+    metric = "pixel_size" in _method_options(method)  # the method can use the scale
+    openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None)
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
         raise ArgumentError(
@@ -210,7 +209,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
         tree = component_tree(pyr)
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
-    options = {"pixel_size": plan.metres_per_pixel} if method == "merge" else {}
+    options = {"pixel_size": plan.metres_per_pixel} if metric else {}
     rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture, **options)
     prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
     return RoomsResult(plan=plan, pyramid=pyr, rooms=rooms, _tree=tree, _progress=prog)

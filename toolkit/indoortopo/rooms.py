@@ -202,9 +202,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
             f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
-    scaled = options.get("pixel_size") is not None
-    openings = scaled if openings is None else bool(openings)
-    furniture = scaled if furniture is None else bool(furniture)
+    openings, furniture = _default_steps(openings, furniture, options.get("pixel_size") is not None)
     if openings or furniture:
         what = "openings" if openings else "furniture"
         _check_needs_pixel_size(method, what)
@@ -224,6 +222,11 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         if added.any():
             r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
+
+
+def _default_steps(openings, furniture, scaled):
+    """``openings`` and ``furniture`` as booleans: None (the default) means on when the scale is known."""
+    return (scaled if openings is None else bool(openings)), (scaled if furniture is None else bool(furniture))
 
 
 def _method_options(method):

@@ -150,7 +150,7 @@ def room_layer(rooms, *, transform, crs):
     return _frame({
         "room_id": np.arange(1, rooms.count + 1, dtype=np.int64),
         "area": np.array([g.area for g in geoms]),
-        "walkable": rooms.walkable * abs(transform.a * transform.e - transform.b * transform.d),
+        "walkable": rooms.walkable * abs(transform.determinant),
         "perimeter": np.array([g.length for g in geoms]),
         "max_height": rooms.max_height.astype(np.int64),
         "kernel_lvl": rooms.kernel_level.astype(np.int64),
