@@ -96,13 +96,25 @@ def test_blank_plans_are_refused(tmp_path, capsys):
     assert not (tmp_path / "o.gpkg").exists()
 
 
-def test_failure_while_writing_leaves_no_partial_file(plan_tif, tmp_path, monkeypatch):
-    def boom(*a, **k):
-        raise RuntimeError("disk full")
-    monkeypatch.setattr(vector, "door_layer", boom)
-    with pytest.raises(RuntimeError, match="disk full"):
-        run("rooms", plan_tif, "-o", tmp_path / "o.gpkg", "-q")
-    assert list(tmp_path.iterdir()) == []
+def test_failure_while_writing_leaves_no_partial_file(plan_tif, tmp_path, monkeypatch, capsys):
+    """A failure inside the writers themselves, each output in turn: a full disk injected by
+    the atomic-write module's hook at the start and at the end of each output's write (and
+    of the journal).  Status 2 naming the file, and nothing left behind: not even the
+    outputs written before the failing one (they are one unit)."""
+    from indoortopo import _atomic
+
+    outs = [tmp_path / n for n in ("o.gpkg", "l.tif", "h.tif", "t.json")]
+    argv = ["rooms", plan_tif, "-o", outs[0], "--labels", outs[1], "--height", outs[2],
+            "--tree", outs[3], "-q"]
+    monkeypatch.setenv(_atomic.FAULT_KIND_ENV, "enospc")
+    for k in range(1, 10):  # 4 outputs x (start, end of the write) + the journal
+        monkeypatch.setenv(_atomic.FAULT_AT_ENV, str(k))
+        monkeypatch.setattr(_atomic, "_fault_count", 0)
+        assert run(*argv) == 2
+        err = capsys.readouterr().err
+        target = outs[(k - 1) // 2].name if k < 9 else ".indoortopo-journal-"
+        assert f"cannot write {tmp_path}/{target}" in err and "the disk is full" in err, (k, err)
+        assert list(tmp_path.iterdir()) == [], k
 
 
 @pytest.mark.filterwarnings("ignore::rasterio.errors.NotGeoreferencedWarning")

@@ -124,7 +124,92 @@ def _parser():
     d.add_argument("-o", "--output", default="indoortopo-demo", metavar="FOLDER",
                    help="output folder (created; default ./indoortopo-demo)")
     d.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
+    for leaf in _leaf_parsers(p):
+        if any(_is_vector_output(a) for a in leaf._actions):
+            leaf.add_argument("--overwrite", action="store_true",
+                              help="replace an existing shapefile set or folder output (other files "
+                                   "in it are kept); a GeoPackage output is always updated: the "
+                                   "layers written are replaced, every other layer is kept")
     return p
+
+
+# --------------------------------------------------------------------------- data safety
+#: Options that name a file or folder the command writes (every command's; checked together).
+_OUTPUT_DESTS = ("output", "labels", "height", "degree", "tree", "components", "rooms_output",
+                 "validation", "profile", "table", "text", "json", "map", "report", "maps",
+                 "counts", "merge")
+#: Options (besides the positional arguments) that name a file the command reads.
+_INPUT_DESTS = ("events", "rooms")
+#: Commands whose --output is a folder receiving several files (not a shapefile folder).
+_CONTAINER_OUTPUTS = ("batch", "demo")
+
+
+def _leaf_parsers(parser):
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subs:
+        yield parser
+    for a in subs:
+        for child in dict.fromkeys(a.choices.values()):
+            yield from _leaf_parsers(child)
+
+
+def _leaf_parser(parser, args):
+    """The (sub)parser that parsed ``args``."""
+    for a in parser._actions:
+        if isinstance(a, argparse._SubParsersAction):
+            name = getattr(args, a.dest, None)
+            if name in a.choices:
+                return _leaf_parser(a.choices[name], args)
+    return parser
+
+
+def _is_vector_output(action):
+    return action.dest in _OUTPUT_DESTS and (
+        str(action.metavar or "").lower().endswith(".gpkg") or ".shp" in str(action.help or ""))
+
+
+def _outputs_and_inputs(args, leaf):
+    """([(flag, path, kind)], [(name, path)]) of the parsed command line."""
+    outputs, inputs = [], []
+    for a in leaf._actions:
+        value = getattr(args, a.dest, None)
+        if not isinstance(value, str) or not value:
+            continue
+        flag = a.option_strings[-1] if a.option_strings else (a.metavar or a.dest.upper())
+        if a.dest in _OUTPUT_DESTS:
+            kind = ("folder" if a.dest == "output" and args.command in _CONTAINER_OUTPUTS
+                    else "vector" if _is_vector_output(a) else "file")
+            outputs.append((flag, value, kind))
+        elif not a.option_strings or a.dest in _INPUT_DESTS:
+            inputs.append((flag, value))
+    if args.command == "hotspots":  # the global statistics, beside --output unless --table
+        out = Path(args.output)
+        table = Path(args.table) if args.table else out.with_name(
+            (out.name if out.suffix.lower() not in (".gpkg", ".shp") else out.stem) + "_global.csv")
+        if not args.table:
+            outputs.append(("--table", str(table), "file"))
+        outputs.append(("--table (.json)", str(table.with_suffix(".json")), "file"))
+    if args.command == "batch":
+        out = Path(args.output)
+        outputs += [("--output (summary.csv)", str(out / "summary.csv"), "file"),
+                    ("--output (errors.csv)", str(out / "errors.csv"), "file")]
+    if args.command == "demo":
+        out = Path(args.output)
+        outputs = [("--output", str(out / n), "file")
+                   for n in ("rooms.gpkg", "room_labels.tif", "height.tif", "tree.json")]
+    return outputs, inputs
+
+
+def _guard(args, parser):
+    """Before any work: refuse outputs that are inputs or one another; repair interrupted runs."""
+    from . import io
+
+    outputs, inputs = _outputs_and_inputs(args, _leaf_parser(parser, args))
+    if not outputs:
+        return
+    io.check_output_set(outputs, inputs, overwrite=bool(getattr(args, "overwrite", False)))
+    for message in io.recover_outputs([path for _, path, _ in outputs]):
+        print(f"indoortopo: {message}", file=sys.stderr)
 
 
 class _Reporter:
@@ -242,7 +327,13 @@ def main(argv=None):
     try:
         run = getattr(args, "run", None) or {
             "rooms": _rooms, "pyramid": _pyramid, "evaluate": _evaluate, "demo": _demo}[args.command]
-        run(args, progress)
+        _guard(args, parser)
+        if args.command == "batch":  # resumable plan by plan: it commits each plan itself
+            run(args, progress)
+        else:
+            from .io import output_set
+            with output_set():  # every output of the command is replaced together, at the end
+                run(args, progress)
     except IndoorTopoError as exc:
         print(f"indoortopo {args.command}: error: {exc}", file=sys.stderr)
         return 2

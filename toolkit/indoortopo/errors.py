@@ -17,6 +17,8 @@ __all__ = [
     "OutputPathError",
     "MemoryLimitError",
     "CancelledError",
+    "OutputWriteError",
+    "OutputRecoveredWarning",
 ]
 
 
@@ -54,3 +56,11 @@ class MemoryLimitError(IndoorTopoError, MemoryError):
 
 class CancelledError(IndoorTopoError, RuntimeError):
     """A long job was cancelled through its progress callback."""
+
+
+class OutputWriteError(OutputPathError, OSError):
+    """Writing an output failed (disk full, file too large, permission); nothing was replaced."""
+
+
+class OutputRecoveredWarning(UserWarning):
+    """An earlier run was stopped while replacing its outputs; this run finished the job."""

@@ -23,8 +23,14 @@ Writers (:func:`write_raster`, :func:`write_layers`, :func:`write_json`,
 output path first (:func:`check_output_path`) and are atomic: they write into
 a hidden temporary folder beside the destination and move the finished file
 into place, so a failure leaves nothing behind and never a half-written file.
+Inside :func:`output_set` the outputs of several writers are committed as one
+unit (journaled renames at the end of the block); :func:`check_output_set`
+refuses an output that is an input or another output, before any work.
+Writing a GeoPackage that exists replaces only the layers written and keeps
+every other layer (like ``ogr2ogr -update``).  See :mod:`indoortopo._atomic`.
 """
 
+import glob
 import hashlib
 import json
 import math
@@ -42,7 +48,7 @@ from rasterio.crs import CRS
 from rasterio.enums import ColorInterp, MaskFlags
 from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioError, RasterioIOError
 
-from ._atomic import atomic_files, atomic_path
+from ._atomic import atomic_files, atomic_folder, atomic_path, output_set, same_file, tidy, write_errors
 from .errors import (
     ArgumentError,
     BandError,
@@ -74,6 +80,9 @@ __all__ = [
     "write_graph",
     "write_png",
     "atomic_output",
+    "output_set",
+    "check_output_set",
+    "recover_outputs",
     "memory_check",
     "READ_BYTES_PER_PIXEL",
     "MEMORY_LIMIT_ENV",
@@ -1327,6 +1336,13 @@ def _output_path(path):
         raise ArgumentError(f"output path must be a str or os.PathLike, got {path!r}") from None
     if not str(path).strip():
         raise OutputPathError("output path is empty; give a file name")
+    try:
+        os.fsencode(p).decode("utf-8")
+    except UnicodeError:
+        shown = os.fsencode(p).decode("utf-8", "backslashreplace")
+        raise OutputPathError(
+            f"the output name {shown} is not valid UTF-8 (GDAL, GeoPackage and QGIS need UTF-8 "
+            "file names); rename it with letters your system writes as UTF-8") from None
     return p
 
 
@@ -1416,6 +1432,133 @@ def check_output_path(path, kind):
     if not os.access(folder, os.W_OK | os.X_OK):
         raise OutputPathError(f"cannot write {p}: the folder {folder} is not writable; choose another path")
     return p
+
+
+def _claim(kind, p):
+    """What an output of ``kind`` at ``p`` writes: ("file", p), ("dir", p), ("prefix", folder, stem_)."""
+    if kind == "vector":
+        suffix = p.suffix.lower()
+        if suffix == ".shp":
+            return ("prefix", p.parent, p.stem + "_")
+        if suffix != ".gpkg":
+            return ("dir", p)
+    if kind == "folder":
+        return ("container", p)
+    return ("file", p)
+
+
+def _real(p):
+    return Path(os.path.realpath(p))
+
+
+def _clashes(claim, path):
+    """Whether writing ``claim`` would write over (or into) ``path``."""
+    what, target = claim[0], claim[1]
+    if what != "prefix" and (same_file(target, path) or _real(target) == _real(path)):
+        return True
+    if what == "dir":
+        return _real(target) in _real(path).parents
+    if what == "prefix":
+        rp = _real(path)
+        return (rp.parent == _real(target) and rp.name.startswith(claim[2])
+                and rp.suffix.lower() in _SHAPEFILE_SIDECARS)
+    return False
+
+
+def _shown_path(p):
+    return os.fsencode(p).decode("utf-8", "backslashreplace")
+
+
+def check_output_set(outputs, inputs=(), *, overwrite=None, overwrite_name="--overwrite"):
+    """Refuse, before any work, outputs that would destroy an input or each other.
+
+    Parameters
+    ----------
+    outputs : iterable of (str, path, str)
+        ``(name, path, kind)``: the name the user gave it (``"--labels"``,
+        ``"OUTPUT"``), the path, and ``"vector"`` (``.gpkg``, ``.shp`` or a
+        shapefile folder), ``"folder"`` (a folder that receives several
+        files) or ``"file"``.
+    inputs : iterable of (str, path)
+        ``(name, path)`` of every file or folder the command reads.
+    overwrite : bool or None
+        ``False``: refuse to replace an existing shapefile set or folder
+        (``True`` allows it; ``None`` does not check).
+    overwrite_name : str
+        How the user says "overwrite" (for the message).
+
+    Raises
+    ------
+    ArgumentError
+        An output is an input (same file, also through links; a shapefile
+        set or folder holding an input), two outputs are one file, or an
+        existing shapefile set without ``overwrite``.
+    OutputPathError
+        An existing ``.gpkg`` output that is not a GeoPackage.
+
+    Examples
+    --------
+    >>> check_output_set([("--labels", "a.tif", "file")], [("PLAN", "a.tif")])
+    Traceback (most recent call last):
+    ...
+    indoortopo.errors.ArgumentError: --labels is the input PLAN (a.tif): an output may never be an input; give --labels another file name
+    """
+    outs = [(name, _output_path(path), kind) for name, path, kind in outputs if path is not None]
+    ins = [(name, Path(os.fspath(path))) for name, path in inputs if path is not None]
+    for name, p, kind in outs:
+        claim = _claim(kind, p)
+        for iname, ip in ins:
+            if _clashes(claim, ip):
+                inside = "" if _real(ip) == _real(p) else f" would write over {_shown_path(ip)}, which is"
+                raise ArgumentError(
+                    f"{name}{inside} is the input {iname} ({_shown_path(ip)}): an output may never "
+                    f"be an input; give {name} another {'folder' if claim[0] == 'dir' else 'file'} name")
+    for i, (name, p, kind) in enumerate(outs):
+        for name2, p2, kind2 in outs[i + 1:]:
+            if _clashes(_claim(kind, p), p2) or _clashes(_claim(kind2, p2), p):
+                raise ArgumentError(
+                    f"{name} and {name2} name the same file ({_shown_path(p2)}); give each "
+                    "output its own file")
+    for name, p, kind in outs:
+        claim = _claim(kind, p)
+        if claim[0] == "file" and kind == "vector":
+            gpkg_contents(p)
+        if overwrite is False and claim[0] in ("dir", "prefix"):
+            if claim[0] == "dir":
+                old = sorted(p.glob("*.shp")) if p.is_dir() else []
+            else:
+                old = sorted(q for q in p.parent.glob(glob.escape(claim[2]) + "*")
+                             if q.suffix.lower() == ".shp")
+            if old:
+                names = ", ".join(q.name for q in old[:4]) + (" ..." if len(old) > 4 else "")
+                where = f"the folder {_shown_path(p)}" if claim[0] == "dir" else _shown_path(p.parent)
+                raise ArgumentError(
+                    f"{name}: {where} already holds a shapefile set ({names}); add "
+                    f"{overwrite_name} to replace it (other files in the folder are kept), or "
+                    "choose another name")
+
+
+def recover_outputs(paths):
+    """Finish interrupted commits and remove stale temporaries where ``paths`` are written.
+
+    Returns the messages about what was repaired (an earlier run that was
+    killed while replacing its outputs); empty when there was nothing.
+    """
+    folders = []
+    for path in paths:
+        if path is None:
+            continue
+        p = _output_path(path)
+        folders.append(p.parent)
+        if p.is_dir():
+            folders.append(p)
+    messages, seen = [], set()
+    for f in folders:
+        key = os.path.realpath(f)
+        if key not in seen:
+            seen.add(key)
+            messages += tidy(f)
+    return messages
 
 
 # ---------------------------------------------------------------------------
@@ -1692,8 +1835,9 @@ def write_layers(path, layers, *, tables=None, descriptions=None):
     Parameters
     ----------
     path : str or os.PathLike
-        * ``x.gpkg``: one file with one layer per key (an existing file is
-          replaced as a whole).
+        * ``x.gpkg``: one file with one layer per key.  In an existing
+          GeoPackage only these layers (and tables) are replaced; every
+          other layer is kept (like ``ogr2ogr -update``).
         * a folder (existing, or new without suffix whose parent exists):
           one ``<key>.shp`` set per key.
         * ``x.shp``: one ``x_<key>.shp`` set per key, beside it.
@@ -1723,29 +1867,112 @@ def write_layers(path, layers, *, tables=None, descriptions=None):
     Notes
     -----
     Everything is written into a hidden temporary folder first and moved
-    into place only when all layers succeeded; stale sidecars (``.prj``,
-    ``.cpg``, spatial indexes) of rewritten shapefiles are removed.
+    into place only when all layers succeeded (inside :func:`output_set`,
+    when the whole set succeeded); stale sidecars (``.prj``, ``.cpg``,
+    spatial indexes) of rewritten shapefiles are removed.  A folder is
+    replaced as a unit: the new set and the other entries of the old folder
+    (hard links) go into a sibling folder that is swapped in by one rename.
+    An existing GeoPackage is first copied (only when it has layers that
+    are not rewritten), so the old file stays whole until the new one
+    replaces it.
     """
     p = check_output_path(path, "vector")
     driver = vector_driver(p)
     _check_layers(layers, driver, p)
     tables, descriptions = _check_tables(tables, descriptions, layers, driver, p)
     if driver == "GPKG":
+        existing = gpkg_contents(p)
+        kept = set(existing) - set(layers) - set(tables)
         with atomic_path(p) as tmp:
+            if kept:
+                _copy_gpkg(p, tmp, existing, replace=set(layers) | set(tables), tables=tables)
             for key, gdf in layers.items():
                 _to_file(gdf, tmp, key, driver)
             for name, frame in tables.items():
                 _write_attribute_table(tmp, name, frame, descriptions.get(name, ""), p)
         return [p]
-    if p.suffix.lower() == ".shp":
-        folder, names = p.parent, {key: f"{p.stem}_{key}" for key in layers}
-    else:
-        folder, names = p, {key: key for key in layers}
+    folder, names = _shapefile_names(p, layers)
     stale = [f"{stem}{sfx}" for stem in names.values() for sfx in _SHAPEFILE_SIDECARS]
-    with atomic_files(folder, stale_names=stale) as tmpdir:
+    unit = atomic_files(folder, stale_names=stale) if p.suffix.lower() == ".shp" else \
+        atomic_folder(folder, stale_names=stale)
+    with unit as tmpdir:
         for key, gdf in layers.items():
             _to_file(gdf, tmpdir / f"{names[key]}.shp", key, driver)
     return [folder / f"{names[key]}.shp" for key in layers]
+
+
+def _shapefile_names(p, layers):
+    """(folder, {layer: file stem}) of a shapefile output ``p`` (a folder or ``x.shp``)."""
+    if p.suffix.lower() == ".shp":
+        return p.parent, {key: f"{p.stem}_{key}" for key in layers}
+    return p, {key: key for key in layers}
+
+
+def gpkg_contents(path):
+    """``{table name: data_type}`` of an existing GeoPackage (``{}`` if ``path`` does not exist).
+
+    Raises
+    ------
+    OutputPathError
+        ``path`` exists but is not a GeoPackage, or another program has
+        unsaved changes in it (a ``-wal`` file beside it).
+    """
+    import sqlite3
+
+    p = Path(path)
+    if not os.path.lexists(p):
+        return {}
+    shown = os.fsencode(p).decode("utf-8", "backslashreplace")
+    wal = p.with_name(p.name + "-wal")
+    if wal.is_file() and wal.stat().st_size > 0:
+        raise OutputPathError(
+            f"{shown} is open in another program (QGIS?) with unsaved changes ({wal.name} "
+            "exists); close it there and run again, or write to another file")
+    if not p.is_file():
+        raise OutputPathError(f"output {shown} exists and is not a file; choose another name")
+    try:
+        con = sqlite3.connect(_ro_uri(p), uri=True)
+        try:
+            rows = con.execute("SELECT table_name, data_type FROM gpkg_contents").fetchall()
+        finally:
+            con.close()
+    except sqlite3.Error as exc:
+        raise OutputPathError(
+            f"output {shown} exists and is not a GeoPackage ({exc}); indoortopo adds its layers "
+            "to an existing GeoPackage and never deletes a file it did not make: move or delete "
+            "it yourself, or choose another name") from None
+    return {str(name): str(kind) for name, kind in rows}
+
+
+def _ro_uri(p):
+    return p.resolve().as_uri() + "?mode=ro"
+
+
+def _copy_gpkg(p, tmp, existing, *, replace, tables):
+    """Copy GeoPackage ``p`` to ``tmp`` (a consistent snapshot) for its layers to be replaced.
+
+    Attribute tables named in ``replace`` are dropped from the copy; feature
+    layers are replaced by the driver when written again.
+    """
+    import sqlite3
+
+    clash = sorted(n for n in tables if existing.get(n) == "features")
+    if clash:
+        raise OutputPathError(f"{p} holds a feature layer {clash[0]!r}, which this would replace "
+                              "by a table; write to another GeoPackage")
+    with write_errors(p):
+        src = sqlite3.connect(_ro_uri(p), uri=True)
+        dst = sqlite3.connect(str(tmp))
+        try:
+            src.backup(dst)
+            for name in sorted(replace):
+                if existing.get(name) == "attributes":
+                    dst.execute(f'DROP TABLE IF EXISTS "{name}"')
+                    dst.execute("DELETE FROM gpkg_contents WHERE table_name = ?", (name,))
+            dst.commit()
+        finally:
+            src.close()
+            dst.close()
 
 
 def _json_default(obj):
