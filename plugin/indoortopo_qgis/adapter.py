@@ -54,6 +54,7 @@ __all__ = [
     "waypoints_from_source",
     "progress_callback",
     "toolkit_errors",
+    "check_outputs",
 ]
 
 
@@ -93,6 +94,68 @@ def toolkit_errors():
         raise QgsProcessingException(
             f"Out of memory ({exc or 'MemoryError'}); try a smaller or coarser raster"
         ) from exc
+
+
+_INPUT_TYPES = ("raster", "vector", "source", "file", "layer")
+
+
+def _input_path(alg, d, parameters, context):
+    """The file behind input parameter ``d`` (None when it is not a local file)."""
+    name, kind = d.name(), d.type()
+    if alg._optional(parameters, name) is None:
+        return None
+    if kind == "file":
+        path = alg.parameterAsFile(parameters, name, context)
+    elif kind == "raster":
+        layer = alg.parameterAsRasterLayer(parameters, name, context)
+        path = layer.source() if layer is not None else None
+    else:
+        layer = alg.parameterAsVectorLayer(parameters, name, context)
+        if layer is None:
+            layer = alg.parameterAsLayer(parameters, name, context)
+        path = layer.source() if layer is not None else None
+    path = (path or "").split("|")[0]
+    return path if path and os.path.exists(path) else None
+
+
+def _output_path(alg, d, parameters, context):
+    """The file an output parameter ``d`` writes (None for temporary or memory outputs)."""
+    name = d.name()
+    value = alg._optional(parameters, name)
+    if value is None:
+        return None
+    if d.type() == "fileDestination":
+        path = alg.parameterAsFileOutput(parameters, name, context)
+    else:
+        path = alg.parameterAsOutputLayer(parameters, name, context)
+    path = (path or "").split("|")[0]
+    if not path or path.startswith(("memory:", "ogr:", "postgres:", "TEMPORARY_OUTPUT")):
+        return None
+    return path
+
+
+def check_outputs(alg, parameters, context):
+    """Refuse an output that is one of the algorithm's inputs, or two outputs that are one file.
+
+    Returns ``(True, "")`` or ``(False, message)`` naming the parameters, as
+    ``checkParameterValues`` does (so nothing runs and nothing is written).
+    """
+    inputs, outputs = [], []
+    for d in alg.parameterDefinitions():
+        label = f"{d.description()} ({d.name()})"
+        if d.isDestination():
+            path = _output_path(alg, d, parameters, context)
+            if path is not None:
+                outputs.append((label, path, "file"))
+        elif d.type() in _INPUT_TYPES:
+            path = _input_path(alg, d, parameters, context)
+            if path is not None:
+                inputs.append((label, path))
+    try:
+        tio.check_output_set(outputs, inputs)
+    except IndoorTopoError as exc:
+        return False, str(exc)
+    return True, ""
 
 
 def progress_callback(feedback, start=0.0, stop=100.0):

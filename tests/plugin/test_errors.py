@@ -135,3 +135,17 @@ def test_cancelled_feedback_stops_promptly(plugin, office_tif):
 def test_missing_input_file(plugin, tmp_path):
     with pytest.raises(QgsProcessingException):
         processing.run("indoortopo:rooms", {"INPUT": str(tmp_path / "nope.tif"), **SINKS})
+
+
+def test_an_output_that_is_an_input_is_refused_before_running(plugin, tmp_path, office):
+    """Issue 18: the room labels written over the floorplan itself would destroy it."""
+    plan = tmp_path / "plan.tif"
+    tio.write_raster(plan, office.free.astype(np.uint8) * 255, transform=_transform(), crs=CRS)
+    before = plan.read_bytes()
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(plan), **SINKS, "LABELS": str(plan)})
+    assert "Room labels raster (LABELS) is the input Floorplan raster (INPUT)" in msg
+    assert plan.read_bytes() == before
+    out = tmp_path / "h.tif"
+    msg = _run_error("indoortopo:pyramid", {"INPUT": str(plan), "HEIGHT": str(out), "DEGREE": str(out)})
+    assert "name the same file" in msg and "(HEIGHT)" in msg and "(DEGREE)" in msg
+    assert not out.exists()

@@ -670,3 +670,18 @@ json.dump(results, open(t + "/results.json", "w"))
     for p in before.iterdir():
         assert digest(p) == digest(after / p.name), p.name
     assert not (tmp_path / "elsewhere.gpkg").exists()  # one unit: no new rooms beside an old tree
+
+
+def test_update_false_replaces_a_broken_geopackage_of_the_callers_own(tmp_path):
+    out = tmp_path / "plan.gpkg"
+    out.write_bytes(b"SQLite format 3\0" + bytes(84))  # a truncated file
+    layer = gpd.GeoDataFrame({"a": [1]}, geometry=[sg.Point(0, 0)], crs=CRS)
+    with pytest.raises(OutputPathError, match="is not a GeoPackage"):
+        io.write_layers(out, {"rooms": layer})
+    assert out.stat().st_size == 100
+    io.write_layers(out, {"rooms": layer}, update=False)  # a batch rewriting its own output
+    assert _layers(out) == {"rooms": "features"}
+    empty = tmp_path / "empty.gpkg"
+    empty.touch()  # an empty file holds nothing to keep
+    io.write_layers(empty, {"rooms": layer})
+    assert _layers(empty) == {"rooms": "features"}

@@ -1829,7 +1829,7 @@ def _write_attribute_table(gpkg, name, frame, description, p):
         con.close()
 
 
-def write_layers(path, layers, *, tables=None, descriptions=None):
+def write_layers(path, layers, *, tables=None, descriptions=None, update=True):
     """Write vector layers to a GeoPackage or shapefiles, atomically.
 
     Parameters
@@ -1850,6 +1850,11 @@ def write_layers(path, layers, *, tables=None, descriptions=None):
         None become NULL.
     descriptions : Mapping[str, str], optional
         Description of each table in the GeoPackage's contents.
+    update : bool, default True
+        GeoPackage: keep the other layers of an existing file (an existing
+        ``.gpkg`` that is not a GeoPackage is refused).  ``False`` replaces
+        the file as a whole: only for files the caller made itself (e.g. a
+        batch's own per-plan outputs, also when found broken).
 
     Returns
     -------
@@ -1881,7 +1886,7 @@ def write_layers(path, layers, *, tables=None, descriptions=None):
     _check_layers(layers, driver, p)
     tables, descriptions = _check_tables(tables, descriptions, layers, driver, p)
     if driver == "GPKG":
-        existing = gpkg_contents(p)
+        existing = gpkg_contents(p) if update else {}
         kept = set(existing) - set(layers) - set(tables)
         with atomic_path(p) as tmp:
             if kept:
@@ -1920,8 +1925,8 @@ def gpkg_contents(path):
     import sqlite3
 
     p = Path(path)
-    if not os.path.lexists(p):
-        return {}
+    if not os.path.lexists(p) or (p.is_file() and p.stat().st_size == 0):
+        return {}  # nothing to keep (an empty file: e.g. made by a "save as" dialog)
     shown = os.fsencode(p).decode("utf-8", "backslashreplace")
     wal = p.with_name(p.name + "-wal")
     if wal.is_file() and wal.stat().st_size > 0:

@@ -60,6 +60,15 @@ class IndoorTopoBase(QgsProcessingAlgorithm):
         """Add the algorithm's own parameters and outputs (after the shared ones)."""
         raise NotImplementedError
 
+    def checkParameterValues(self, parameters, context):  # noqa: N802
+        """QGIS's checks, then: no output may be an input, nor two outputs one file."""
+        ok, message = super().checkParameterValues(parameters, context)
+        if not ok:
+            return ok, message
+        from .. import adapter
+
+        return adapter.check_outputs(self, parameters, context)
+
     @staticmethod
     def _optional(parameters, key):
         """The parameter's value, or None when it is missing or left empty ("" or [])."""
