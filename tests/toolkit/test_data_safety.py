@@ -685,3 +685,22 @@ def test_update_false_replaces_a_broken_geopackage_of_the_callers_own(tmp_path):
     empty.touch()  # an empty file holds nothing to keep
     io.write_layers(empty, {"rooms": layer})
     assert _layers(empty) == {"rooms": "features"}
+
+
+def test_non_utf8_input_name_is_refused_with_status_2(plans, tmp_path, capsys):
+    bad = Path(os.fsdecode(os.fsencode(str(tmp_path)) + b"/pl\xe4n.tif"))
+    shutil.copy(plans[0], bad)
+    assert run("rooms", bad, "-o", tmp_path / "r.gpkg", "-q") == 2
+    err = capsys.readouterr().err
+    assert "PLAN: the file name" in err and "pl\\xe4n.tif" in err and "not valid UTF-8" in err
+    assert not (tmp_path / "r.gpkg").exists()
+
+
+def test_symlinked_shapefile_folder_keeps_the_link(tmp_path):
+    real = tmp_path / "real"
+    layer = gpd.GeoDataFrame({"a": [1]}, geometry=[sg.Point(0, 0)], crs=CRS)
+    io.write_layers(real, {"rooms": layer})
+    (tmp_path / "link").symlink_to(real)
+    io.write_layers(tmp_path / "link", {"rooms": layer.assign(a=[5])})
+    assert (tmp_path / "link").is_symlink()
+    assert gpd.read_file(real / "rooms.shp")["a"].tolist() == [5]

@@ -40,6 +40,7 @@ import shutil
 import signal
 import sqlite3
 import stat
+import threading
 import time
 from pathlib import Path
 
@@ -505,16 +506,22 @@ class _Commit:
             op.finish()
 
 
-_active = []
+class _Stack(threading.local):
+    def __init__(self):
+        self.sets = []
+
+
+_stack = _Stack()
 
 
 @contextlib.contextmanager
 def output_set():
-    """Commit every output written inside the block together, at its end.
+    """Commit every output written inside the block (by this thread) together, at its end.
 
     Nested blocks join the outermost one.  If the block raises, every
     temporary is removed and no output is touched.
     """
+    _active = _stack.sets
     if _active:
         yield _active[-1]
         return
@@ -531,6 +538,7 @@ def output_set():
 
 
 def _submit(ops):
+    _active = _stack.sets
     if _active:
         _active[-1].ops.extend(ops)
         return
@@ -606,6 +614,8 @@ def atomic_folder(folder, stale_names=()):
     files).  The swap is one rename where the kernel can exchange folders.
     """
     folder = Path(folder)
+    if folder.is_symlink():  # replace the folder the link points to, keep the link
+        folder = Path(os.path.realpath(folder))
     _report(tidy(folder.parent))
     if folder.is_dir():
         _report(tidy(folder))

@@ -2,6 +2,7 @@
 
 import argparse
 import importlib
+import os
 import sys
 import time
 from pathlib import Path
@@ -205,6 +206,13 @@ def _guard(args, parser):
     from . import io
 
     outputs, inputs = _outputs_and_inputs(args, _leaf_parser(parser, args))
+    for name, path in inputs:
+        try:
+            os.fsencode(path).decode("utf-8")
+        except UnicodeError:
+            raise ArgumentError(
+                f"{name}: the file name {os.fsencode(path).decode('utf-8', 'backslashreplace')} "
+                "is not valid UTF-8 (GDAL and QGIS need UTF-8 file names); rename the file") from None
     if not outputs:
         return
     io.check_output_set(outputs, inputs, overwrite=bool(getattr(args, "overwrite", False)))
