@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from affine import Affine
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
@@ -523,3 +524,65 @@ def test_cli_building_route_text(tmp_path, capsys):
                  "F1", "-o", str(rp), "--text", str(tmp_path / "s.docx"), "-q"]) == 2
     assert main(["building", "route", str(path), "--from", str(x), str(y), "F0", "--to", str(x), str(y),
                  "F1", "-o", str(rp), "--text", str(tp), "--max-instructions", "0", "-q"]) == 2
+
+
+# --------------------------------------------------------------------------- hostile and non-finite files (issue 18)
+
+
+def test_building_file_alias_bomb_and_oversize_are_refused_with_status_2(tmp_path, monkeypatch, capsys):
+    path = write_building(tmp_path)
+    bomb = "a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+        f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
+    path.write_text(bomb + "name: *i\n" + path.read_text())
+    with pytest.raises(FormatError, match=r"building file .*building.yaml expands to more than \d+ values"):
+        load_building(path)
+    assert main(["building", "validate", "-q", str(path)]) == 2
+    assert "billion laughs" in capsys.readouterr().err
+    monkeypatch.setattr(io, "YAML_MAX_BYTES", 50)
+    path = write_building(tmp_path)
+    with pytest.raises(FormatError, match=r"building.yaml has \d+ bytes, more than the 50 bytes"):
+        load_building(path)
+
+
+@pytest.mark.parametrize("key, value, where", [
+    ("elevation", float("inf"), "floor F1"), ("elevation", float("nan"), "floor F1"),
+    ("level", float("nan"), "floor F1"), ("walking_speed", float("inf"), "building")])
+def test_building_numbers_must_be_finite(tmp_path, key, value, where):
+    path = write_building(tmp_path)
+    import yaml
+    spec = yaml.safe_load(path.read_text())
+    if key == "walking_speed":
+        spec[key] = value
+    else:
+        spec["floors"][1][key] = value
+    path.write_text(yaml.safe_dump(spec))
+    msgs = [str(p) for p in validate_building(path)]
+    assert any(m.startswith(f"error: {where}") and f"building.yaml" in m and f"'{key}' must be" in m
+               for m in msgs), msgs
+    with pytest.raises(FormatError, match=f"'{key}' must be"):
+        load_building(path)
+
+
+def test_inline_connector_coordinates_must_be_finite(tmp_path):
+    path = write_building(tmp_path)
+    import yaml
+    spec = yaml.safe_load(path.read_text())
+    spec["connectors"] = [{"id": "S", "kind": "stairs", "floors": ["F0", "F1"], "x": float("inf"), "y": 3.0}]
+    path.write_text(yaml.safe_dump(spec))
+    with pytest.raises(FormatError, match=r"building.yaml: connector 'S': 'x' must be a finite number, got inf"):
+        load_building(path)
+    spec["connectors"] = [{"id": "E", "kind": "elevator", "floors": ["F0", "F1"],
+                           "polygon": [[37, 8], [41, float("nan")], [41, 11]]}]
+    path.write_text(yaml.safe_dump(spec))
+    with pytest.raises(FormatError, match=r"connector 'E': 'polygon y' must be a finite number, got nan"):
+        load_building(path)
+
+
+def test_first_floor_in_a_geographic_crs_is_refused(tmp_path):
+    path = write_building(tmp_path)
+    free = office()
+    io.write_raster(tmp_path / "f0.tif", free.astype("uint8") * 255,
+                    transform=Affine(1e-5, 0, 7.0, 0, -1e-5, 48.0), crs="EPSG:4326")
+    msgs = [str(p) for p in validate_building(path)]
+    assert any(m.startswith("error: floor F0") and "geographic CRS WGS 84 (EPSG:4326)" in m
+               and "gdalwarp" in m and "the first floor sets the building's grid" in m for m in msgs), msgs

@@ -641,6 +641,132 @@ def test_ros_yaml_errors(tmp_path):
 
 
 # ---------------------------------------------------------------------------
+# Hostile YAML and numbers that are not finite (issue 18)
+# ---------------------------------------------------------------------------
+
+# Nine levels of nine aliases: 9**9 (387 million) strings once expanded, in 12 lines.
+ALIAS_BOMB = "a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+    f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
+
+
+def _cli(argv, capsys):
+    from indoortopo.cli import main
+    status = main(argv)
+    return status, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("key", ["origin", "image"])
+def test_ros_yaml_alias_bomb_is_refused_with_status_2(tmp_path, key, capsys):
+    good = {"origin": "[0, 0, 0]", "image": "maps/floor.pgm"}
+    ros_map(tmp_path)  # the image
+    doc = tmp_path / "bomb.yaml"
+    doc.write_text(ALIAS_BOMB + "resolution: 0.1\n" + "".join(
+        f"{k}: {'*i' if k == key else v}\n" for k, v in good.items()))
+    with pytest.raises(FormatError, match=r"bomb.yaml expands to more than \d+ values through its aliases"):
+        read_floorplan(doc)
+    out = tmp_path / "rooms.gpkg"
+    status, err = _cli(["rooms", str(doc), "-o", str(out), "-q"], capsys)
+    assert status == 2 and "billion laughs" in err and len(err) < 400
+    assert not out.exists()
+
+
+def test_yaml_expansion_limit_counts_every_use_of_an_anchor(tmp_path, monkeypatch):
+    monkeypatch.setattr(tio, "YAML_MAX_NODES", 1000)
+    f = tmp_path / "m.yaml"
+    # a shared mapping used 10 times: 1 + 10 * (1 + 2 * 2 + 2) + ... nodes, well under 1000
+    f.write_text("d: &d {pixel_size: 0.05, band: 1}\nplans:\n"
+                 + "".join(f"  - {{<<: *d, path: p{i}.tif}}\n" for i in range(10)))
+    doc = tio.read_yaml(f)
+    assert doc["plans"][9] == {"pixel_size": 0.05, "band": 1, "path": "p9.tif"}
+    # 4 levels of 6 aliases: 6**4 = 1296 leaves > 1000, although the file has 5 short lines
+    f.write_text("a: &a [x, x, x, x, x, x]\n" + "".join(
+        f"{b}: &{b} [{', '.join([f'*{a}'] * 6)}]\n" for a, b in zip("abc", "bcd")))
+    with pytest.raises(FormatError, match="m.yaml expands to more than 1000 values"):
+        tio.read_yaml(f)
+
+
+def test_yaml_that_contains_itself_or_is_too_large_is_refused(tmp_path, monkeypatch):
+    f = tmp_path / "floor.yaml"
+    f.write_text("image: x.pgm\nresolution: 0.1\norigin: &o [0, 0, *o]\n")
+    with pytest.raises(FormatError, match="alias .* inside its own anchor"):
+        read_floorplan(f)
+    monkeypatch.setattr(tio, "YAML_MAX_BYTES", 100)
+    f.write_text("image: x.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n# " + "padding " * 20 + "\n")
+    with pytest.raises(FormatError, match=r"floor.yaml has 210 bytes, more than the 100 bytes a YAML file may have"):
+        read_floorplan(f)
+    f.write_bytes(b"image: \xff\xfe.pgm\n")
+    with pytest.raises(FormatError, match="not UTF-8"):
+        read_floorplan(f)
+
+
+def test_error_messages_quote_a_bounded_part_of_a_value(tmp_path):
+    f = tmp_path / "floor.yaml"
+    f.write_text("image: [" + ", ".join(f"name{i}" for i in range(5000)) + "]\nresolution: 0.1\n"
+                 "origin: [0, 0, 0]\n")
+    with pytest.raises(FormatError, match=r"'image' must be a file name, got \['name0', 'name1'") as exc:
+        read_floorplan(f)
+    assert len(str(exc.value)) < 300 and "name4999" not in str(exc.value)
+    assert tio.short_repr("x" * 10_000, limit=30) == "'" + "x" * 26 + "..."
+
+
+@pytest.mark.parametrize("text, key", [
+    ("origin: [.inf, 0, 0]", "origin x"), ("origin: [0, -.inf, 0]", "origin y"),
+    ("origin: [0, 0, .nan]", "origin yaw"), ("resolution: .inf", "resolution"),
+    ("free_thresh: .nan", "free_thresh"), ("occupied_thresh: .nan", "occupied_thresh")])
+def test_ros_yaml_numbers_must_be_finite(tmp_path, text, key, capsys):
+    yaml_path = ros_map(tmp_path)
+    name = text.split(":")[0]
+    lines = [ln for ln in yaml_path.read_text().splitlines() if not ln.startswith(name + ":")]
+    yaml_path.write_text("\n".join(lines + [text]) + "\n")
+    with pytest.raises(FormatError, match=rf"ROS map YAML .*floor.yaml: '{key}' must be a finite number"):
+        read_floorplan(yaml_path)
+    out = tmp_path / "rooms.gpkg"
+    status, err = _cli(["rooms", str(yaml_path), "-o", str(out), "-q"], capsys)
+    assert status == 2 and f"'{key}' must be a finite number" in err and not out.exists()
+
+
+def test_finite_number():
+    assert tio.finite_number(3, "level", "b.yaml", integer=True) == 3
+    assert tio.finite_number(2.0, "level", "b.yaml", integer=True) == 2
+    for bad in (float("nan"), float("inf"), 10**400, True, "1", None, [1]):
+        with pytest.raises(FormatError, match="b.yaml: 'x' must be a finite number"):
+            tio.finite_number(bad, "x", "b.yaml")
+    with pytest.raises(FormatError, match="b.yaml: 'level' must be an integer, got 1.5"):
+        tio.finite_number(1.5, "level", "b.yaml", integer=True)
+
+
+def test_zero_scale_geotransform_names_the_transform_not_pixel_size(tmp_path, capsys):
+    path = write_test_raster(tmp_path / "plan.tif", PLAN, crs="EPSG:25832",
+                             transform=Affine(0.0, 0.0, 5e5, 0.0, 0.0, 5.6e6))
+    with pytest.raises(FormatError, match=r"the geotransform of raster .*plan.tif has a zero pixel size") as exc:
+        read_floorplan(path)
+    assert "pixel_size" not in str(exc.value) and "gdal_edit.py" in str(exc.value)
+    status, err = _cli(["rooms", str(path), "-o", str(tmp_path / "r.gpkg"), "-q"], capsys)
+    assert status == 2 and "geotransform" in err and "pixel_size" not in err
+    png = write_test_raster(tmp_path / "plan.pgm", PLAN, driver="PNM")
+    (tmp_path / "plan.pgw").write_text("0.0\n0.0\n0.0\n0.0\n100.0\n200.0\n")
+    with pytest.raises(FormatError, match=r"world file .*plan.pgw \(A, D, B, E = 0, 0, 0, 0\) has a zero"):
+        read_floorplan(png)
+    (tmp_path / "plan.pgw").write_text("0.5\n0.5\n1.0\n1.0\n100.0\n200.0\n")  # both axes along one line
+    with pytest.raises(FormatError, match="collapses the image onto a line"):
+        read_floorplan(png)
+
+
+def test_floorplan_in_a_geographic_crs_is_refused(tmp_path, capsys):
+    path = write_test_raster(tmp_path / "wgs84.tif", PLAN, crs="EPSG:4326",
+                             transform=Affine(1e-6, 0.0, 7.0, 0.0, -1e-6, 48.0))
+    with pytest.raises(FloorplanError, match=r"wgs84.tif is in the geographic CRS WGS 84 \(EPSG:4326\)") as exc:
+        read_floorplan(path)
+    assert "gdalwarp -t_srs" in str(exc.value) and "Warp (Reproject)" in str(exc.value)
+    out = tmp_path / "r.gpkg"
+    status, err = _cli(["rooms", str(path), "-o", str(out), "-q"], capsys)
+    assert status == 2 and "geographic CRS" in err and not out.exists()
+    utm = write_test_raster(tmp_path / "utm.tif", PLAN, crs="EPSG:25832",
+                            transform=Affine(0.05, 0.0, 5e5, 0.0, -0.05, 5.6e6))
+    assert read_floorplan(utm).crs is not None
+
+
+# ---------------------------------------------------------------------------
 # Moving AI .map
 # ---------------------------------------------------------------------------
 

@@ -177,9 +177,11 @@ def _as_float(v, name, where):
     try:
         x = float(v)
     except (TypeError, ValueError):
-        raise ArgumentError(f"{where}: {name} must be a number, got {v!r}") from None
-    if not math.isfinite(x) or x <= 0 and name == "pixel_size":
-        raise ArgumentError(f"{where}: {name} must be a positive number, got {v!r}")
+        raise ArgumentError(f"{where}: {name} must be a number, got {_quote(v)}") from None
+    if not math.isfinite(x):
+        raise ArgumentError(f"{where}: {name} must be a finite number, got {_quote(v)}")
+    if x <= 0 and name == "pixel_size":
+        raise ArgumentError(f"{where}: {name} must be a positive number, got {_quote(v)}")
     return x
 
 
@@ -191,7 +193,7 @@ def _as_int(v, name, where):
     except (TypeError, ValueError):
         f = float("nan")
     if not f.is_integer() or isinstance(v, bool):
-        raise ArgumentError(f"{where}: {name} must be an integer, got {v!r}")
+        raise ArgumentError(f"{where}: {name} must be an integer, got {_quote(v)}")
     return int(f)
 
 
@@ -205,7 +207,12 @@ def _as_bool(v, name, where):
         return True
     if s in ("0", "false", "no", "n", "f"):
         return False
-    raise ArgumentError(f"{where}: {name} must be true/false (or 1/0, yes/no), got {v!r}")
+    raise ArgumentError(f"{where}: {name} must be true/false (or 1/0, yes/no), got {_quote(v)}")
+
+
+def _quote(value, limit=80):
+    from .io import short_repr
+    return short_repr(value, limit)
 
 
 def _resolve(path, base):
@@ -246,7 +253,7 @@ def _spec(row, base, defaults, where):
     from .rooms import METHODS
     if method not in METHODS:
         raise ArgumentError(f"{where}: method must be one of {', '.join(map(repr, METHODS))}, "
-                            f"got {method!r}")
+                            f"got {_quote(method)}")
     return PlanSpec(
         plan_id=plan_id, path=path, building=building, floor=floor,
         pixel_size=_as_float(merged.get("pixel_size"), "pixel_size", where),
@@ -334,15 +341,12 @@ def read_manifest(path, **defaults):
         except (UnicodeDecodeError, csv.Error) as exc:
             raise FormatError(f"cannot read the CSV manifest {p}: {exc}") from None
     elif suffix in (".yaml", ".yml"):
-        import yaml
-        try:
-            doc = yaml.safe_load(p.read_text(encoding="utf-8"))
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            raise FormatError(f"cannot read the YAML manifest {p}: {exc}") from None
+        from .io import read_yaml
+        doc = read_yaml(p, what="YAML manifest")
         if isinstance(doc, Mapping):
             extra = sorted(set(doc) - {"defaults", "plans"})
             if extra:
-                raise FormatError(f"YAML manifest {p}: unknown key(s) {', '.join(map(str, extra))}; "
+                raise FormatError(f"YAML manifest {p}: unknown key(s) {_quote(extra, 200)}; "
                                   "use 'defaults' and 'plans'")
             d = doc.get("defaults") or {}
             if not isinstance(d, Mapping):
@@ -385,10 +389,10 @@ def plans_from_folder(folder, **defaults):
     for f in files:
         if f.suffix.lower() in (".yaml", ".yml"):
             try:
-                import yaml
-                image = (yaml.safe_load(f.read_text(encoding="utf-8")) or {}).get("image")
-                if image:
-                    named.add((p / str(image)).resolve())
+                from .io import read_yaml
+                image = (read_yaml(f, what="ROS map YAML") or {}).get("image")
+                if isinstance(image, str) and image:
+                    named.add((p / image).resolve())
             except Exception:  # a broken YAML fails in its own task
                 pass
     rows = [{"path": str(f), "id": f.stem, "floor": f.stem} for f in files if f.resolve() not in named]
@@ -422,9 +426,11 @@ def _header_shape(path):
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix in (".yaml", ".yml"):
-        import yaml
-        doc = yaml.safe_load(p.read_text(encoding="utf-8"))
-        return _header_shape(p.parent / str(doc["image"]))
+        from .io import read_yaml
+        image = read_yaml(p, what="ROS map YAML")["image"]
+        if not isinstance(image, str):
+            raise FormatError(f"ROS map YAML {p}: 'image' must be a file name")
+        return _header_shape(p.parent / image)
     if suffix == ".map":
         with open(p, "rb") as fh:
             head = fh.read(256).decode("ascii", "replace").split("\n")[:4]
@@ -478,8 +484,8 @@ def _input_checksum(path):
     digest = file_checksum(p)
     if p.suffix.lower() in (".yaml", ".yml"):
         try:
-            import yaml
-            image = p.parent / str(yaml.safe_load(p.read_text(encoding="utf-8"))["image"])
+            from .io import read_yaml
+            image = p.parent / str(read_yaml(p, what="ROS map YAML")["image"])
             digest = hashlib.sha256((digest + file_checksum(image)).encode()).hexdigest()
         except Exception:
             pass

@@ -105,7 +105,7 @@ from ._building_alternatives import (
 )
 from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_building
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
-from .io import Floorplan, read_floorplan
+from .io import Floorplan, _geographic_problem, _read_floorplan, finite_number, read_yaml, short_repr
 from .routing import WEIGHTINGS, Router
 from .vector import local_crs, pixel_to_map
 
@@ -597,20 +597,11 @@ def _read_spec(path):
     if not p.is_file():
         raise InputFileError(f"building file {str(p)!r} does not exist; give the path of a .yaml or "
                              ".json building file")
-    text = p.read_text(encoding="utf-8")
     if p.suffix.lower() in (".yaml", ".yml"):
-        try:
-            import yaml
-        except ImportError:  # pragma: no cover
-            raise FormatError(f"{p}: reading YAML needs PyYAML (pip install pyyaml); or write the "
-                              "building file as JSON") from None
-        try:
-            spec = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise FormatError(f"{p} is not valid YAML: {exc}") from None
+        spec = read_yaml(p, what="building file")
     elif p.suffix.lower() == ".json":
         try:
-            spec = json.loads(text)
+            spec = json.loads(p.read_text(encoding="utf-8"))
         except ValueError as exc:
             raise FormatError(f"{p} is not valid JSON: {exc}") from None
     else:
@@ -618,6 +609,16 @@ def _read_spec(path):
     if not isinstance(spec, dict):
         raise FormatError(f"{p}: the building file must be a mapping with 'floors' and 'connectors'")
     return p, spec
+
+
+def _number(value, key, where, *, integer=False):
+    """A finite number of the building file (text such as ``"3.0"`` accepted), else FormatError."""
+    if isinstance(value, str):
+        try:
+            value = int(value) if integer and value.strip().lstrip("+-").isdigit() else float(value)
+        except ValueError:
+            pass
+    return finite_number(value, key, where, integer=integer)
 
 
 def _floors_list(value):
@@ -677,10 +678,7 @@ def _records_to_connectors(records, where):
             else:
                 per_floor[str(fl)] = g
         cost = props.get("cost")
-        try:
-            cost = None if cost is None or cost == "" else float(cost)
-        except (TypeError, ValueError):
-            raise FormatError(f"{where}: connector {cid!r}: cost {cost!r} is not a number") from None
+        cost = None if cost is None or cost == "" else _number(cost, "cost", f"{where}: connector {cid!r}")
         unit = str(props.get("cost_unit") or "m").strip().lower()
         unit = {"metres": "m", "meters": "m", "seconds": "s", "sec": "s"}.get(unit, unit)
         try:
@@ -752,12 +750,16 @@ def _inline_connectors(items, where):
     for i, it in enumerate(items):
         if not isinstance(it, dict):
             raise FormatError(f"{where}: connector {i + 1} must be a mapping")
+        name = f"{where}: connector {short_repr(it.get('id', i + 1))}"
         if "polygon" in it:
-            g = Polygon(it["polygon"])
+            ring = it["polygon"]
+            if not isinstance(ring, list) or not all(isinstance(v, list) and len(v) == 2 for v in ring):
+                raise FormatError(f"{name}: 'polygon' must be a list of [x, y] pairs, got {short_repr(ring)}")
+            g = Polygon([(_number(x, "polygon x", name), _number(y, "polygon y", name)) for x, y in ring])
         elif "x" in it and "y" in it:
-            g = Point(float(it["x"]), float(it["y"]))
+            g = Point(_number(it["x"], "x", name), _number(it["y"], "y", name))
         else:
-            raise FormatError(f"{where}: connector {it.get('id', i + 1)!r} needs x and y, or polygon")
+            raise FormatError(f"{name} needs x and y, or polygon")
         records.append(({k: v for k, v in it.items() if k not in ("x", "y", "polygon")}, g))
     return _records_to_connectors(records, where)
 
@@ -822,7 +824,9 @@ def _parse(path):
             continue
         opts = {k: fs[k] for k in _READ_KEYS if fs.get(k) is not None}
         try:
-            plan = read_floorplan(rp, **opts)
+            plan = _read_floorplan(rp, band=opts.get("band"), free_threshold=opts.get("free_threshold"),
+                                   invert=opts.get("invert", False), pixel_size=opts.get("pixel_size"),
+                                   geographic_ok=True)
         except Exception as exc:  # every reading error becomes a problem
             problems.append(Problem("error", where, f"cannot read {rp}: {exc}"))
             continue
@@ -832,11 +836,17 @@ def _parse(path):
             except FormatError as exc:
                 problems.append(Problem("error", where, f"raster {rp.name}: {exc}"))
                 continue
-        level = fs.get("level", i)
-        elev = fs.get("elevation")
+        geographic = None if floors else _geographic_problem(plan, f"raster {rp}")
+        if geographic:  # the first floor sets the building's grid; later ones are reprojected onto it
+            problems.append(Problem("error", where, f"{geographic} (the first floor sets the building's "
+                                    "grid; later floors in another CRS are reprojected onto it)"))
+            continue
         try:
-            floors.append(Floor(fid, int(level), float(DEFAULT_STOREY * int(level) if elev is None else elev), plan))
-        except (ArgumentError, TypeError, ValueError) as exc:
+            level = _number(fs.get("level", i), "level", f"{p}: floor {fid}", integer=True)
+            elev = fs.get("elevation")
+            elev = DEFAULT_STOREY * level if elev is None else _number(elev, "elevation", f"{p}: floor {fid}")
+            floors.append(Floor(fid, level, float(elev), plan))
+        except (ArgumentError, FormatError, TypeError, ValueError) as exc:
             problems.append(Problem("error", where, str(exc)))
     ids = [str(fs.get("id", f"F{i}")) for i, fs in enumerate(floors_spec) if isinstance(fs, dict)]
     for d in sorted({x for x in ids if ids.count(x) > 1}):
@@ -859,12 +869,13 @@ def _parse(path):
                           for pr in problems):
         try:
             building = Building(floors, connectors, name=spec.get("name", p.stem),
-                                walking_speed=spec.get("walking_speed", DEFAULT_WALKING_SPEED),
+                                walking_speed=_number(spec.get("walking_speed", DEFAULT_WALKING_SPEED),
+                                                      "walking_speed", str(p)),
                                 source=str(p))
             problems.extend(Problem("info", f"floor {f.id}", f.reprojected)
                             for f in building.floors if f.reprojected)
             problems.extend(building.problems())
-        except (ArgumentError, FloorplanError) as exc:
+        except (ArgumentError, FloorplanError, FormatError) as exc:
             problems.append(Problem("error", "building", str(exc)))
     return building, problems
 

@@ -63,6 +63,9 @@ __all__ = [
     "read_vector",
     "read_table",
     "read_json",
+    "read_yaml",
+    "short_repr",
+    "finite_number",
     "file_checksum",
     "dataset_checksum",
     "check_output_path",
@@ -77,6 +80,8 @@ __all__ = [
     "memory_check",
     "READ_BYTES_PER_PIXEL",
     "MEMORY_LIMIT_ENV",
+    "YAML_MAX_BYTES",
+    "YAML_MAX_NODES",
 ]
 
 #: Working memory per pixel assumed by :func:`read_floorplan` (bytes).
@@ -605,6 +610,15 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
     >>> fp = read_floorplan("plan.tif")  # doctest: +SKIP
     >>> fp = read_floorplan("scan.png", pixel_size=0.05)  # doctest: +SKIP
     """
+    return _read_floorplan(path, band=band, free_threshold=free_threshold, invert=invert,
+                           pixel_size=pixel_size, geographic_ok=False)
+
+
+def _read_floorplan(path, *, band, free_threshold, invert, pixel_size, geographic_ok):
+    """:func:`read_floorplan`; ``geographic_ok=True`` keeps a plan in a geographic CRS.
+
+    (A building reprojects such a floor onto its first floor's grid.)
+    """
     p = _input_path(path)
     free_threshold = _check_threshold(free_threshold)
     invert = _check_invert(invert)
@@ -627,7 +641,33 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
                     f"{option}= does not apply to the Moving AI map {p}; remove the option"
                 )
         return _read_movingai(p, invert, pixel_size)
-    return _read_raster(p, band, free_threshold, invert, pixel_size)
+    plan = _read_raster(p, band, free_threshold, invert, pixel_size)
+    problem = None if geographic_ok else _geographic_problem(plan, f"floorplan {p}")
+    if problem:
+        raise FloorplanError(problem)
+    return plan
+
+
+def _geographic_problem(plan, name):
+    """Why ``plan`` cannot be used as it is when its CRS is geographic, else None.
+
+    A plan in longitude/latitude (EPSG:4326, ...) has pixels in degrees, so
+    areas, door widths and distances would come out in (square) degrees.
+    """
+    if plan.crs is None:
+        return None
+    import pyproj
+
+    crs = pyproj.CRS.from_wkt(plan.crs)
+    if not crs.is_geographic:
+        return None
+    epsg = crs.to_epsg()
+    label = f"{crs.name} (EPSG:{epsg})" if epsg else crs.name
+    return (f"{name} is in the geographic CRS {label}: its pixels are in degrees, so areas, door "
+            "widths and distances would be in degrees; reproject it to a projected CRS in metres "
+            "first (the UTM zone or national grid of the building), e.g. 'gdalwarp -t_srs EPSG:25832 "
+            "-r near plan.tif plan_utm.tif' or QGIS Raster > Projections > Warp (Reproject) with "
+            "nearest-neighbour resampling")
 
 
 def _input_path(path):
@@ -712,7 +752,25 @@ def _read_world_file(wf):
     if len(values) != 6 or not all(math.isfinite(v) for v in values):
         raise FormatError(f"world file {wf} must hold 6 numbers, one a line (A, D, B, E, C, F)")
     a, d, b, e, c, f = values
-    return Affine(a, b, c - 0.5 * a - 0.5 * b, d, e, f - 0.5 * d - 0.5 * e)
+    transform = Affine(a, b, c - 0.5 * a - 0.5 * b, d, e, f - 0.5 * d - 0.5 * e)
+    return _check_geotransform(transform, f"world file {wf} (A, D, B, E = {a:g}, {d:g}, {b:g}, {e:g})",
+                               "the world file's first four lines")
+
+
+def _check_geotransform(transform, what, fix):
+    """``transform`` read from a file, or FormatError when it is degenerate or not finite.
+
+    ``what`` names the file and its transform in the message, ``fix`` how
+    to repair it (the georeferencing, not ``pixel_size``, is wrong).
+    """
+    if not all(math.isfinite(v) for v in transform[:6]):
+        raise FormatError(f"{what} holds a non-finite number ({', '.join(f'{v:g}' for v in transform[:6])}); "
+                          f"fix the georeferencing ({fix}, or the QGIS Georeferencer)")
+    if transform.determinant == 0:
+        raise FormatError(f"{what} has a zero pixel size or collapses the image onto a line "
+                          f"(scale terms {transform.a:g}, {transform.b:g}, {transform.d:g}, {transform.e:g}); "
+                          f"fix the georeferencing ({fix}, or the QGIS Georeferencer)")
+    return transform
 
 
 def _informative(interps):
@@ -774,6 +832,7 @@ def _read_raster(p, band, free_threshold, invert, pixel_size):
                     f"raster {p} is georeferenced by ground control points only; warp it to a "
                     "north-up grid first (e.g. gdalwarp or QGIS Georeferencer)"
                 )
+            _check_geotransform(transform, f"the geotransform of raster {p}", "gdal_edit.py -a_ullr or -a_gt")
         else:
             transform = Affine.identity()
             world = _world_file(p)
@@ -830,16 +889,7 @@ def _read_raster(p, band, free_threshold, invert, pixel_size):
 
 
 def _read_ros_yaml(p, invert):
-    try:
-        import yaml
-    except ImportError:  # pragma: no cover - PyYAML is a dependency on both stacks
-        raise FormatError(
-            f"reading the ROS map YAML {p} needs PyYAML; install it (pip install pyyaml)"
-        ) from None
-    try:
-        meta = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise FormatError(f"ROS map YAML {p} is not valid YAML: {exc}") from None
+    meta = read_yaml(p, what="ROS map YAML")
     if not isinstance(meta, dict):
         raise FormatError(
             f"ROS map YAML {p} must be a mapping with keys image, resolution, origin, "
@@ -850,9 +900,7 @@ def _read_ros_yaml(p, invert):
             raise FormatError(f"ROS map YAML {p} lacks the key '{key}'")
 
     def number(key, default=None, lo=None, hi=None):
-        value = meta.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise FormatError(f"ROS map YAML {p}: '{key}' must be a number, got {value!r}")
+        value = finite_number(meta.get(key, default), key, f"ROS map YAML {p}")
         if (lo is not None and value < lo) or (hi is not None and value > hi):
             raise FormatError(f"ROS map YAML {p}: '{key}' = {value} must be in [{lo}, {hi}]")
         return float(value)
@@ -864,24 +912,20 @@ def _read_ros_yaml(p, invert):
     number("occupied_thresh", 0.65, 0.0, 1.0)
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
-        raise FormatError(f"ROS map YAML {p}: 'negate' must be 0 or 1, got {negate!r}")
+        raise FormatError(f"ROS map YAML {p}: 'negate' must be 0 or 1, got {short_repr(negate)}")
     origin = meta["origin"]
-    if (
-        not isinstance(origin, (list, tuple))
-        or len(origin) not in (2, 3)
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin)
-    ):
-        raise FormatError(f"ROS map YAML {p}: 'origin' must be [x, y, yaw], got {origin!r}")
-    ox, oy = float(origin[0]), float(origin[1])
-    yaw = float(origin[2]) if len(origin) == 3 else 0.0
+    if not isinstance(origin, (list, tuple)) or len(origin) not in (2, 3):
+        raise FormatError(f"ROS map YAML {p}: 'origin' must be [x, y, yaw], got {short_repr(origin)}")
+    ox, oy, yaw = (finite_number(v, f"origin {k}", f"ROS map YAML {p}")
+                   for v, k in zip([*origin, 0.0][:3], ("x", "y", "yaw")))
     mode = meta.get("mode", "trinary")
-    if mode not in ("trinary", "scale", "raw"):
+    if not isinstance(mode, str) or mode not in ("trinary", "scale", "raw"):
         raise FormatError(
-            f"ROS map YAML {p}: 'mode' must be trinary, scale or raw, got {mode!r}"
+            f"ROS map YAML {p}: 'mode' must be trinary, scale or raw, got {short_repr(mode)}"
         )
     image = meta["image"]
     if not isinstance(image, str) or not image:
-        raise FormatError(f"ROS map YAML {p}: 'image' must be a file name, got {image!r}")
+        raise FormatError(f"ROS map YAML {p}: 'image' must be a file name, got {short_repr(image)}")
     img = Path(image).expanduser()
     if not img.is_absolute():
         img = p.parent / img
@@ -1180,6 +1224,190 @@ def read_json(path, *, what="JSON file"):
             return json.load(fh)
     except (OSError, ValueError) as exc:  # ValueError: JSONDecodeError, UnicodeDecodeError
         raise FormatError(f"cannot read {what} {p} as JSON: {exc}") from None
+
+
+#: Largest YAML file :func:`read_yaml` parses, in bytes.  ROS map YAMLs and
+#: building files are a few hundred bytes, a manifest of 10 000 plans about
+#: 1 MiB; larger files are refused before they are parsed.
+YAML_MAX_BYTES = 8 * 2**20
+
+#: Most nodes a YAML document may hold once its aliases (``*name``) are
+#: expanded (each scalar, list and mapping is a node).  Shared anchors such
+#: as ``<<: *defaults`` count once per use; a "billion laughs" document,
+#: whose few lines expand to 10**9 nodes, is refused.
+YAML_MAX_NODES = 2_000_000
+
+
+def _yaml_children(node):
+    import yaml
+
+    if isinstance(node, yaml.MappingNode):
+        return [x for pair in node.value for x in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return node.value
+    return ()
+
+
+def _yaml_expanded_nodes(root, limit, name):
+    """Nodes of the YAML graph ``root`` with every alias expanded (FormatError above ``limit``)."""
+    memo, open_ = {}, set()
+    stack = [(root, False)]
+    while stack:
+        node, finished = stack.pop()
+        key = id(node)
+        if finished:
+            open_.discard(key)
+            n = 1 + sum(memo[id(c)] for c in _yaml_children(node))
+            if n > limit:
+                raise FormatError(
+                    f"{name} expands to more than {limit} values through its aliases (*name) "
+                    "(a 'billion laughs' document?); refused: write the values out or use fewer aliases")
+            memo[key] = n
+            continue
+        if key in memo:
+            continue
+        if key in open_:
+            raise FormatError(f"{name} has an alias (*name) inside its own anchor (&name), a value "
+                              "that contains itself; refused")
+        open_.add(key)
+        stack.append((node, True))
+        stack.extend((c, False) for c in _yaml_children(node) if id(c) not in memo)
+    return memo[id(root)]
+
+
+def read_yaml(path, *, what="YAML file"):
+    """Read a YAML file safely and within bounds: the one YAML reader of indoortopo.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    what : str
+        What the file is, for the messages (e.g. ``"ROS map YAML"``).
+
+    Returns
+    -------
+    object
+        The document as plain Python values (``yaml.safe_load`` types: no
+        ``!!python`` tags).  An empty file gives None.
+
+    Raises
+    ------
+    InputFileError
+        No such file.
+    FormatError
+        Not UTF-8, not YAML, several documents, larger than
+        :data:`YAML_MAX_BYTES`, or more than :data:`YAML_MAX_NODES` values
+        once its aliases are expanded, or an alias inside its own anchor.
+
+    Notes
+    -----
+    The limits bound the time and memory of a hostile file: the size is
+    checked before reading, the expanded node count on the composed node
+    graph (shared nodes counted by memoisation, so the check is linear in
+    the file, not in the expansion) before any Python value is built.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "map.yaml"
+    >>> _ = f.write_text("image: map.pgm\\nresolution: 0.05\\norigin: [0, 0, 0]\\n")
+    >>> read_yaml(f)["origin"]
+    [0, 0, 0]
+    """
+    import yaml
+
+    p = existing_path(path, what)
+    name = f"{what} {p}"
+    try:
+        size = p.stat().st_size
+        if size > YAML_MAX_BYTES:
+            raise FormatError(
+                f"{name} has {_format_bytes(size)}, more than the {_format_bytes(YAML_MAX_BYTES)} a "
+                "YAML file may have here; refused (is it the right file?)")
+        with open(p, "rb") as fh:
+            text = fh.read(YAML_MAX_BYTES + 1).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"{name} is not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise InputFileError(f"cannot read {name}: {exc.strerror or exc}") from None
+    loader_class = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    loader = loader_class(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _yaml_expanded_nodes(node, YAML_MAX_NODES, name)
+        return loader.construct_document(node)
+    except yaml.YAMLError as exc:
+        raise FormatError(f"{name} is not valid YAML: {_short(str(exc), 400)}") from None
+    except RecursionError:
+        raise FormatError(f"{name} nests its values too deeply; refused") from None
+    finally:
+        loader.dispose()
+
+
+def _short(text, limit=200):
+    """``text`` cut to ``limit`` characters (with "...")."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+_REPR = None
+
+
+def short_repr(value, limit=80):
+    """A repr of ``value`` for a message, bounded in length and in the work it takes.
+
+    Long strings, lists and mappings are elided (:mod:`reprlib`), so a
+    hostile value (a huge or self-referencing list from a YAML file) is
+    quoted in a bounded time.
+
+    Examples
+    --------
+    >>> short_repr(list(range(100)))
+    '[0, 1, 2, 3, 4, 5, ...]'
+    >>> short_repr("x" * 1000, limit=20)
+    "'xxxxxxxxxxxxxxxx..."
+    """
+    global _REPR
+    if _REPR is None:
+        import reprlib
+
+        r = reprlib.Repr()
+        r.maxlevel = 3
+        r.maxstring = r.maxother = 60
+        r.maxlist = r.maxtuple = r.maxdict = r.maxset = r.maxfrozenset = r.maxdeque = r.maxarray = 6
+        _REPR = r
+    return _short(_REPR.repr(value), limit)
+
+
+def finite_number(value, key, where, *, integer=False):
+    """``value`` as a finite float (or int), else FormatError naming ``where`` and ``key``.
+
+    For numbers read from files: ``where`` names the file (and row), ``key``
+    the field.  Booleans, text, NaN and infinities are refused.
+
+    Examples
+    --------
+    >>> finite_number(0.05, "resolution", "map.yaml")
+    0.05
+    >>> finite_number(float("inf"), "origin x", "map.yaml")
+    Traceback (most recent call last):
+    ...
+    indoortopo.errors.FormatError: map.yaml: 'origin x' must be a finite number, got inf
+    """
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if ok:
+        try:
+            f = float(value)
+        except OverflowError:  # an int beyond the float range
+            f = math.inf
+        if math.isfinite(f):
+            if not integer:
+                return f
+            if isinstance(value, (int, np.integer)) or f.is_integer():
+                return int(value)
+    kind = "an integer" if integer else "a finite number"
+    raise FormatError(f"{where}: '{key}' must be {kind}, got {short_repr(value)}")
 
 
 def _sha256(files):
