@@ -450,3 +450,149 @@ def test_url_plan_is_downloaded_by_the_worker(portfolio, cluster, tmp_path):
 class _QuietHandler(http.server.SimpleHTTPRequestHandler):
     def log_message(self, *args):
         pass
+
+
+# ---------------------------------------------------------------------------
+# Resume verifies outputs; merge survives a bad plan; lost workers (issue 18)
+# ---------------------------------------------------------------------------
+
+
+def test_resume_recomputes_a_truncated_or_emptied_output(portfolio, cluster, tmp_path, capsys):
+    m = _small_manifest(portfolio, tmp_path)
+    out = tmp_path / "out"
+    assert batch.run_batch(m, out, scheduler=cluster).count("done") == 3
+    recs = _records(out)
+    gpkg = {p: out / "plans" / f"{p}.gpkg" for p in ("B_0", "B_1", "B_2")}
+    for p, f in gpkg.items():  # the record holds size and checksum of what was written
+        assert recs[p]["outputs"][str(f)] == {"size": f.stat().st_size, "sha256": batch.file_checksum(f)}
+    size0 = gpkg["B_0"].stat().st_size
+    with open(gpkg["B_0"], "r+b") as fh:
+        fh.truncate(size0 // 2)
+    gpkg["B_1"].write_bytes(b"")
+    stamp = _record_file(out, "B_2").stat().st_mtime_ns
+    merged = tmp_path / "portfolio.gpkg"
+    code = main(["batch", str(m), "-o", str(out), "--scheduler", cluster, "--merge", str(merged)])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "3 plans: 2 done, 1 skipped" in captured.out
+    assert f"B_0: its output {gpkg['B_0']} has {size0 // 2} bytes, {size0} when it was written; " \
+           "computing it again" in captured.err
+    assert "B_1: its output" in captured.err and "has 0 bytes" in captured.err
+    assert _record_file(out, "B_2").stat().st_mtime_ns == stamp  # the intact plan was not touched
+    assert gpkg["B_0"].stat().st_size == size0
+    rooms = gpd.read_file(merged, layer="rooms")
+    assert sorted(rooms["plan"].unique()) == ["B_0", "B_1", "B_2"]
+
+
+def test_merge_leaves_out_a_broken_plan_and_merges_the_rest(portfolio, cluster, tmp_path):
+    m = _small_manifest(portfolio, tmp_path)
+    out = tmp_path / "out"
+    batch.run_batch(m, out, scheduler=cluster)
+    bad = out / "plans" / "B_1.gpkg"
+    with open(bad, "r+b") as fh:
+        fh.truncate(bad.stat().st_size // 3)
+    merged = tmp_path / "portfolio.gpkg"
+    with pytest.warns(batch.BatchWarning, match=r"1 plan\(s\) left out .*B_1: its output .*B_1.gpkg has \d+ bytes"):
+        batch.merge_outputs(out, merged)
+    rooms = gpd.read_file(merged, layer="rooms")
+    assert sorted(rooms["plan"].unique()) == ["B_0", "B_2"]
+    want = sum(len(_sequential(portfolio, i)["rooms"]) for i in (0, 2))
+    assert len(rooms) == want
+    con = sqlite3.connect(str(merged))
+    try:
+        row = con.execute("SELECT status, error_kind, error_message FROM summary WHERE plan='B_1'").fetchone()
+    finally:
+        con.close()
+    assert row[:2] == ("failed", "BrokenOutput") and "rerun the batch" in row[2]
+    # an output that is replaced by one GDAL cannot read at all is left out the same way
+    bad.write_bytes(b"not a GeoPackage")
+    rec = json.loads(_record_file(out, "B_1").read_text())
+    rec["outputs"][str(bad)] = {"size": bad.stat().st_size, "sha256": batch.file_checksum(bad)}
+    _record_file(out, "B_1").write_text(json.dumps(rec))
+    with pytest.warns(batch.BatchWarning, match="B_1: cannot read plan output"):
+        batch.merge_outputs(out, merged)
+
+
+def test_a_task_run_twice_finds_its_plan_done(portfolio, tmp_path):
+    (spec,) = batch.load_plans([batch.PlanSpec("p0", str(portfolio / "plan0.tif"))])
+    out = tmp_path / "out"
+    batch._check_output_folder(out)
+    checksum = batch._input_checksum(spec.path)
+    opts = batch._options(spec, batch._hotspot_options(None))
+    first = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    assert first.status == "done"
+    stamps = [f.stat().st_mtime_ns for f in (_record_file(out, "p0"), Path(first.output))]
+    time.sleep(0.01)
+    again = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    assert again.status == "done" and again.finished == first.finished and again.rooms == first.rooms
+    assert [f.stat().st_mtime_ns for f in (_record_file(out, "p0"), Path(first.output))] == stamps
+    Path(first.output).write_bytes(b"")  # a damaged output is written again
+    third = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    assert third.finished != first.finished and Path(first.output).stat().st_size > 0
+
+
+def test_worker_baseline_counts_in_the_memory_admission(cluster, tmp_path):
+    # a header-only GeoTIFF whose estimate is below the 1.5 GB limit but above what a worker with
+    # ~0.4-0.6 GB of its own libraries can give a plan before the nanny ends it at 95 %
+    side = int((1.5e9 * 0.95 - 250e6) / BYTES_PER_PIXEL) ** 0.5
+    side = int(side)
+    with rasterio.open(tmp_path / "big.tif", "w", driver="GTiff", width=side, height=side, count=1,
+                       dtype="uint8", tiled=True, sparse_ok=True, crs="EPSG:25832",
+                       transform=Affine(0.05, 0, 500000.0, 0, -0.05, 5600000.0)):
+        pass
+    (tmp_path / "m.csv").write_text("path,id\nbig.tif,big\n")
+    (o,) = batch.run_batch(tmp_path / "m.csv", tmp_path / "out", scheduler=cluster).outcomes
+    assert o.estimate < 1.5e9 and o.status == "refused" and o.error_kind == "MemoryLimitError"
+    assert "its own libraries take" in o.error_message and "1.4 GiB" in o.error_message
+    assert "ended at 95 %" in o.error_message
+
+
+def _worker_pids(client):
+    return client.run(os.getpid)
+
+
+@pytest.mark.slow
+def test_lost_worker_retries_only_its_plan_on_a_fresh_worker(portfolio, tmp_path):
+    """SIGKILL the worker of a running plan: that plan is retried, finished plans are not rerun."""
+    import signal
+
+    import dask
+    from distributed import Client, LocalCluster
+    rows = "".join(f"{portfolio / f'plan{i}.tif'},B,{i}\n" for i in range(N_PLANS) if i != CORRUPT)
+    m = tmp_path / "m.csv"
+    m.write_text("path,building,floor\n" + rows)
+    out = tmp_path / "out"
+    limit = 1_500_000_000
+    # no retries of Dask's own: the first loss of a worker is a KilledWorker for its plan
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, memory_limit=limit,
+                               resources={"MEMORY": limit}, dashboard_address=":0", host="127.0.0.1")
+    try:
+        with Client(cluster.scheduler_address, set_as_default=False) as client:
+            killed, before, seen = [], {}, []
+
+            def kill_one(fraction, message):
+                seen.append(message)
+                if killed or not message.endswith(": done"):
+                    return True
+                busy = {a: ks for a, ks in client.processing().items()
+                        if any(k.startswith("indoortopo-plan-") for k in ks)}
+                if not busy:
+                    return True
+                addr = sorted(busy)[0]
+                for p, r in _records(out).items():
+                    if r["status"] == "done":
+                        before[p] = _record_file(out, p).stat().st_mtime_ns
+                os.kill(_worker_pids(client)[addr], signal.SIGKILL)
+                killed.append(addr)
+                return True
+
+            r = batch.run_batch(m, out, scheduler=cluster.scheduler_address, progress=kill_one)
+    finally:
+        cluster.close()
+    assert killed, "no plan was running when a plan finished"
+    assert r.count("done") == N_PLANS - 1 and r.ok, [(o.plan_id, o.error_message) for o in r.failed]
+    assert any("its worker died; retrying it on a fresh worker" in msg for msg in seen), seen
+    assert before  # plans finished before the kill ...
+    for p, mtime in before.items():  # ... were not computed again
+        assert _record_file(out, p).stat().st_mtime_ns == mtime, p

@@ -3,6 +3,7 @@
 import argparse
 import sys
 import time
+import warnings
 
 from .errors import IndoorTopoError
 
@@ -31,7 +32,12 @@ outputs (OUTDIR):
                              'summary' table
 
 rerunning the same command skips the plans that are complete, so an interrupted
-batch resumes where it stopped; --retry-failed runs only the failures.
+batch resumes where it stopped; --retry-failed runs only the failures.  A plan
+whose output no longer has the size and SHA-256 recorded when it was written
+(truncated, emptied, replaced) is computed again; --merge leaves out (and
+names) a plan whose output cannot be read and merges the rest.  A plan whose
+worker died is retried once alone on a fresh worker; a plan needing more than
+a worker's memory limit less the worker's own ~0.4-0.6 GB is refused.
 
 cluster:
   default: a local cluster of worker processes sized to this machine;
@@ -131,15 +137,22 @@ def run(args, progress):
         bar(fraction, message)
 
     try:
-        result = batch.run_batch(
-            args.manifest, args.output, scheduler=args.scheduler, workers=args.workers,
-            memory_limit=args.memory_limit, retry_failed=args.retry_failed, merge=args.merge,
-            target_crs=args.target_crs, dashboard=not args.no_dashboard,
-            hotspot_options={"permutations": args.permutations, "seed": args.seed},
-            progress=report, **defaults)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", batch.BatchWarning)
+            result = batch.run_batch(
+                args.manifest, args.output, scheduler=args.scheduler, workers=args.workers,
+                memory_limit=args.memory_limit, retry_failed=args.retry_failed, merge=args.merge,
+                target_crs=args.target_crs, dashboard=not args.no_dashboard,
+                hotspot_options={"permutations": args.permutations, "seed": args.seed},
+                progress=report, **defaults)
     finally:
         if bar is not None:
             bar.close()
+    for w in caught:
+        if issubclass(w.category, batch.BatchWarning):
+            print(f"indoortopo batch: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     counts = ", ".join(f"{result.count(s)} {s}" for s in ("done", "skipped", "failed", "refused",
                                                           "pending") if result.count(s))
     print(f"{len(result.outcomes)} plans: {counts}; {result.seconds:.1f} s on {result.workers} "

@@ -35,19 +35,32 @@ task.  The other plans go on.
 
 *Resume.*  The record ``records/<plan>.json`` is written atomically after the
 plan's GeoPackage; it holds the SHA-256 checksum of the input (and of the
-events file) and the options.  A rerun skips a plan whose record says
-``done``, whose checksum and options are unchanged and whose output exists.
-``retry_failed=True`` runs only the plans whose record says ``failed``.
+events file), the options, and the size and SHA-256 of every output file.
+A rerun skips a plan whose record says ``done``, whose checksum and options
+are unchanged and whose outputs are byte for byte what was written; a plan
+whose output was truncated, emptied, replaced or deleted is computed again
+(and said so).  ``retry_failed=True`` runs only the plans whose record says
+``failed`` (and those with damaged outputs).  A task that Dask runs a second
+time (its result was lost with a worker) finds its record and returns it.
+
+*Lost workers.*  A plan whose worker died (``KilledWorker``) is submitted once
+more, alone on a fresh worker (an idle one is restarted), before it is
+recorded as failed; finished plans are never submitted again.
 
 *Order.*  Plans are submitted largest first (by their memory estimate), so
 the biggest plans do not start last and stretch the end of the batch.
 
 *Memory.*  A plan's estimate is ``jobs.BYTES_PER_PIXEL`` x its pixels, read
-from the raster header without reading the pixels.  A plan whose estimate
-exceeds every worker's memory limit is refused before anything is submitted;
-when the workers declare a ``MEMORY`` resource (the local cluster does; start
-remote workers with ``dask worker ... --resources MEMORY=4e9``) every task
-asks for its estimate, so a worker never runs more plans at once than fit.
+from the raster header without reading the pixels.  A worker's own memory
+(its imported libraries and compiled kernels, measured on every worker after
+a warm-up: about 400 MiB on the PyPI stack, 590 MiB on Debian 12's;
+:data:`WORKER_BASELINE` if it cannot be measured) is not available to plans:
+a plan whose estimate exceeds what every worker can give it (the memory at
+which Dask's nanny ends the worker, 95 % of its limit, minus that baseline)
+is refused before anything is submitted.  When the workers declare a
+``MEMORY`` resource (the local cluster does; start remote workers with
+``dask worker ... --resources MEMORY=4e9``) every task asks for its estimate
+plus the baseline, so a worker never runs more plans at once than fit.
 
 *Files.*  Workers read the plans and write the outputs themselves, so every
 worker must see the manifest's paths and the output folder under the same
@@ -95,6 +108,8 @@ __all__ = [
     "run_batch",
     "merge_outputs",
     "read_records",
+    "BatchWarning",
+    "WORKER_BASELINE",
 ]
 
 MANIFEST_COLUMNS = ("path", "building", "floor", "id", "pixel_size", "band", "free_threshold",
@@ -107,7 +122,12 @@ PLAN_SUFFIXES = (".tif", ".tiff", ".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm
 
 _READING = ("pixel_size", "band", "free_threshold", "invert")
 _STOP_FILE = ".indoortopo-stop"
-_RECORD_VERSION = 1
+_RECORD_VERSION = 2
+
+#: Resident memory of a worker process with indoortopo's libraries imported and
+#: its kernels compiled (bytes), used when the workers cannot measure it: 400 MiB
+#: measured on the PyPI stack, 590 MiB on Debian 12's.
+WORKER_BASELINE = 600 * 2**20
 
 
 # ---------------------------------------------------------------------------
@@ -658,19 +678,61 @@ def _outcome_from_record(spec, rec, status):
         finished=rec.get("finished"))
 
 
-def _record(spec, outcome, checksum, events_checksum, options):
+def _record(spec, outcome, checksum, events_checksum, options, outputs=None):
     rec = {"version": _RECORD_VERSION, "plan": spec.plan_id, "path": spec.path,
            "building": spec.building, "floor": spec.floor, "input_sha256": checksum,
            "events_sha256": events_checksum, "options": options}
     rec.update({k: v for k, v in asdict(outcome).items()
                 if k not in ("plan_id", "building", "floor", "path")})
+    if outputs is not None:
+        rec["outputs"] = outputs
     return rec
 
 
-def _write_record(out, spec, outcome, checksum, events_checksum, options):
+def _write_record(out, spec, outcome, checksum, events_checksum, options, outputs=None):
     from .io import write_json
     write_json(_record_path(out, spec.plan_id),
-               _record(spec, outcome, checksum, events_checksum, options))
+               _record(spec, outcome, checksum, events_checksum, options, outputs))
+
+
+def _fingerprints(files):
+    """``{path: {"size": bytes, "sha256": hex}}`` of written outputs (kept in the record)."""
+    from .io import file_checksum as checksum
+    return {str(f): {"size": Path(f).stat().st_size, "sha256": checksum(f)} for f in files}
+
+
+def _output_problem(rec):
+    """Why the outputs of a ``done`` record cannot be trusted, or None when they are as written.
+
+    Every output must exist with the size and SHA-256 recorded at completion
+    (a truncated, emptied, replaced or deleted GeoPackage is caught).
+    """
+    outputs = rec.get("outputs")
+    if not isinstance(outputs, Mapping) or not outputs or rec.get("output") not in outputs:
+        return "its record holds no checksum of the output (written by an older indoortopo)"
+    from .io import file_checksum as checksum
+    for path, want in outputs.items():
+        f = Path(path)
+        if not f.is_file():
+            return f"its output {f} is missing"
+        if not isinstance(want, Mapping):
+            return f"its record of {f.name} is malformed"
+        size = f.stat().st_size
+        if size != want.get("size"):
+            return f"its output {f} has {size} bytes, {want.get('size')} when it was written"
+        if checksum(f) != want.get("sha256"):
+            return f"its output {f} changed since it was written (SHA-256 differs)"
+    return None
+
+
+def _complete(rec, options, checksum, events_checksum):
+    """(complete, why not): a ``done`` record of the same input and options whose outputs are intact."""
+    if not (rec is not None and rec.get("status") == "done" and rec.get("options") == options
+            and (checksum is None or rec.get("input_sha256") == checksum)
+            and rec.get("events_sha256") == events_checksum and rec.get("output")):
+        return False, None
+    why = _output_problem(rec)
+    return why is None, why
 
 
 # ---------------------------------------------------------------------------
@@ -728,6 +790,11 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
                 estimate=estimate)
     if _stopped(out):
         return PlanOutcome(status="cancelled", **base)
+    if checksum is not None:
+        # a task Dask runs again (its result was lost with a worker) finds its plan done
+        rec = _read_record(out, spec.plan_id)
+        if _complete(rec, options, checksum, events_checksum)[0]:
+            return _outcome_from_record(spec, rec, "done")
     tmp = None
     try:
         from . import io, jobs
@@ -753,12 +820,12 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
             return PlanOutcome(status="cancelled", **base)
         plans_dir = Path(out) / "plans"
         target = plans_dir / f"{spec.plan_id}.gpkg"
-        io.write_layers(target, layers)
+        written = list(io.write_layers(target, layers))
         hot_path = None
         if hot_layers is not None:
             from . import stats
             hot_path = plans_dir / f"{spec.plan_id}_hotspots.gpkg"
-            stats.write_hotspots(hot_layers, hot_path)
+            written.extend(stats.write_hotspots(hot_layers, hot_path))
         outcome = PlanOutcome(
             status="done", output=str(target), hotspots=None if hot_path is None else str(hot_path),
             rooms=int(result.rooms.count), doors=int(result.rooms.doors.count),
@@ -766,7 +833,8 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
             seconds=round(time.perf_counter() - t0, 6),
             cpu_seconds=round(time.process_time() - c0, 6), worker=_worker_name(),
             peak_memory=_peak_rss(), finished=_now(), **base)
-        _write_record(out, spec, outcome, checksum, events_checksum, options)
+        _write_record(out, spec, outcome, checksum, events_checksum, options,
+                      _fingerprints([target, *(f for f in written if Path(f) != target)]))
         return outcome
     except Exception as exc:  # failure isolation: every plan error becomes a record
         return PlanOutcome(status="failed", error_kind=type(exc).__name__,
@@ -1027,6 +1095,7 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
     # Decide up front what to run (client side: checksums, headers, records).
     outcomes = {}
     todo = []
+    notes = []
     for s in specs:
         opts = _options(s, hot_opts)
         rec = _read_record(out, s.plan_id)
@@ -1049,16 +1118,14 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
             outcomes[s.plan_id] = o
             _write_record(out, s, o, None, None, opts)
             continue
-        complete = (rec is not None and rec.get("status") == "done"
-                    and rec.get("options") == opts
-                    and (checksum is None or rec.get("input_sha256") == checksum)
-                    and rec.get("events_sha256") == ev_sum
-                    and rec.get("output") and Path(rec["output"]).is_file())
+        complete, damaged = _complete(rec, opts, checksum, ev_sum)
         failed_before = rec is not None and rec.get("status") in ("failed", "refused")
         if complete:
             outcomes[s.plan_id] = _outcome_from_record(s, rec, "skipped")
             continue
-        if retry_failed and not failed_before:
+        if damaged:  # done before, but its output is not what was written: compute it again
+            notes.append(f"{s.plan_id}: {damaged}; computing it again")
+        elif retry_failed and not failed_before:
             outcomes[s.plan_id] = PlanOutcome(status="pending", **base)
             continue
         todo.append((s, checksum, ev_sum, opts, estimate_memory(s)))
@@ -1069,7 +1136,7 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
         client, cluster = _connect(scheduler, workers, memory_limit, threads_per_worker, dashboard)
         try:
             n_workers, link, cancelled = _run_on(client, out, todo, outcomes, hot_opts, numba_threads,
-                                                 progress,
+                                                 progress, notes,
                                                  len(specs) - len(todo), len(specs),
                                                  remote=cluster is None, dashboard=dashboard)
         finally:
@@ -1089,16 +1156,80 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
                        workers=n_workers, dashboard=link, merged=merged)
 
 
-def _run_on(client, out, todo, outcomes, hot_opts, numba_threads, progress, n_before, n_total, remote,
-            dashboard):
+def _worker_baselines(client, numba_threads):
+    """{worker address: resident bytes} of each worker after warming up (its own libraries).
+
+    Falls back to :data:`WORKER_BASELINE` for every worker when the workers
+    cannot tell (no psutil, a run error).
+    """
+    try:
+        return {a: int(v) for a, v in client.run(_warm_up_rss, numba_threads).items() if v}
+    except Exception:  # noqa: BLE001 - the estimate below is the documented fallback
+        return {}
+
+
+def _warm_up_rss(numba_threads=1):
+    """Warm a worker up (imports, kernels) and return its resident memory in bytes."""
+    _warm_up(numba_threads)
+    try:
+        import psutil
+        return psutil.Process().memory_info().rss
+    except ImportError:
+        return None
+
+
+def _terminate_fraction():
+    """Fraction of its memory limit at which a Dask nanny ends a worker (default 0.95)."""
+    try:
+        import dask
+        frac = dask.config.get("distributed.worker.memory.terminate", 0.95)
+    except (ImportError, KeyError):
+        frac = 0.95
+    return float(frac) if frac and 0 < float(frac) <= 1 else 1.0
+
+
+def _killed_worker(exc):
+    return type(exc).__name__ == "KilledWorker"
+
+
+def _fresh_worker(client):
+    """Address of a worker with no memory left over from earlier plans (restarted when idle), or None."""
+    try:
+        processing = client.processing()
+        workers = client.scheduler_info()["workers"]
+        idle = [a for a in workers if not processing.get(a)]
+        if idle:
+            addr = min(idle, key=lambda a: (workers[a].get("metrics") or {}).get("memory") or 0)
+            try:  # a new process: nothing left of earlier plans (needs a nanny)
+                client.restart_workers([addr], timeout=60)
+            except Exception:  # noqa: BLE001 - no nanny, or it took too long: use it as it is
+                pass
+            workers = client.scheduler_info()["workers"]
+        processing = client.processing()
+        pool = [a for a in workers if not processing.get(a)] or list(workers)
+        return min(pool, key=lambda a: (workers[a].get("metrics") or {}).get("memory") or 0)
+    except Exception:  # noqa: BLE001 - the scheduler places the retry itself
+        return None
+
+
+def _run_on(client, out, todo, outcomes, hot_opts, numba_threads, progress, notes, n_before, n_total,
+            remote, dashboard):
     from distributed import as_completed
     from ._validate import Progress
     from .jobs import BYTES_PER_PIXEL
 
     capacity = _worker_capacity(client)
+    measured = _worker_baselines(client, numba_threads)
+    baseline = max(measured.values()) if measured else WORKER_BASELINE
+    frac = _terminate_fraction()
     limits = [lim for _, lim, _ in capacity if lim]
     max_limit = max(limits) if len(limits) == len(capacity) else None
-    use_resources = all(res for _, _, res in capacity)
+    # what a worker can give one plan: the memory at which its nanny ends it, less its own libraries
+    room = None
+    if max_limit is not None:
+        room = max(int(lim * frac) - measured.get(addr, baseline) for addr, lim, _ in capacity)
+    resources = [res for _, _, res in capacity]
+    use_resources = all(resources)
     link = ""
     if (client.scheduler_info().get("services") or {}).get("dashboard") and (remote or (dashboard and _has_bokeh())):
         try:
@@ -1108,43 +1239,69 @@ def _run_on(client, out, todo, outcomes, hot_opts, numba_threads, progress, n_be
     prog = Progress(progress)
     done = n_before
     prog(done / n_total, f"{len(capacity)} workers" + (f", dashboard {link}" if link else ""))
+    for note in notes:
+        prog(done / n_total, note)
     futures = {}
+
+    def submit(item, *, workers=None):
+        s, checksum, ev_sum, opts, est = item
+        kwargs = {}
+        if use_resources and est is not None:
+            # each task also counts a worker's own memory, so plans that share a worker fit
+            kwargs["resources"] = {"MEMORY": max(resources) if workers else min(est + baseline, max(resources))}
+        if workers:
+            kwargs.update(workers=workers, allow_other_workers=True)
+        fut = client.submit(_process_plan, s, str(out), checksum, ev_sum, opts, hot_opts, est,
+                            numba_threads,
+                            key=f"indoortopo-plan-{s.plan_id}-{os.urandom(4).hex()}", pure=False,
+                            **kwargs)
+        futures[fut] = item
+        return fut
+
     # largest plans first: the batch cannot end before its largest plan does
     # (plans of unknown size -- URLs, unreadable headers -- go last)
     order = sorted(todo, key=lambda t: -(t[4] or 0))
-    for s, checksum, ev_sum, opts, est in order:
+    for item in order:
+        s, checksum, ev_sum, opts, est = item
         base = dict(plan_id=s.plan_id, building=s.building, floor=s.floor, path=s.path, estimate=est)
-        if est is not None and max_limit is not None and est > max_limit:
+        if est is not None and room is not None and est > room:
             o = PlanOutcome(
                 status="refused", error_kind="MemoryLimitError",
                 error_message=(f"plan {s.path} needs about {_format_bytes(est)} (estimate: "
                                f"{est // BYTES_PER_PIXEL} pixels x {BYTES_PER_PIXEL} bytes), "
-                               "more than the largest worker "
-                               f"memory limit {_format_bytes(max_limit)}; crop or downsample "
-                               "it, or add workers with more memory"),
+                               f"more than a worker can give it: {_format_bytes(max(0, room))} of the "
+                               f"largest worker memory limit {_format_bytes(max_limit)} (the worker is "
+                               f"ended at {100 * frac:.0f} % of it, and its own libraries take "
+                               f"{_format_bytes(baseline)}); crop or downsample it, or add workers "
+                               "with more memory (--memory-limit)"),
                 finished=_now(), **base)
             outcomes[s.plan_id] = o
             _write_record(out, s, o, checksum, ev_sum, opts)
             done += 1
             continue
-        kwargs = {}
-        if use_resources and est is not None:
-            kwargs["resources"] = {"MEMORY": est}
-        fut = client.submit(_process_plan, s, str(out), checksum, ev_sum, opts, hot_opts, est,
-                            numba_threads,
-                            key=f"indoortopo-plan-{s.plan_id}-{os.urandom(4).hex()}", pure=False,
-                            **kwargs)
-        futures[fut] = (s, checksum, ev_sum, opts, est)
+        submit(item)
     cancelled = None
+    retried = set()
     seq = as_completed(list(futures), loop=client.loop)
     for fut in seq:
-        s, checksum, ev_sum, opts, est = futures[fut]
+        # forget the future at once: a finished plan's result must not be recomputed when the
+        # worker holding it dies later
+        item = futures.pop(fut)
+        s, checksum, ev_sum, opts, est = item
         try:
             o = fut.result()
         except Exception as exc:  # worker lost (KilledWorker), unpicklable result, ...
+            if _killed_worker(exc) and s.plan_id not in retried and cancelled is None:
+                # the plan may have died only with its worker: once more, alone on a fresh worker
+                retried.add(s.plan_id)
+                fresh = _fresh_worker(client)
+                seq.add(submit(item, workers=[fresh] if fresh else None))
+                prog(done / n_total, f"{s.plan_id}: its worker died; retrying it on a fresh worker")
+                continue
             o = PlanOutcome(plan_id=s.plan_id, building=s.building, floor=s.floor, path=s.path,
                             status="failed", estimate=est, error_kind=type(exc).__name__,
-                            error_message=str(exc) or repr(exc), finished=_now())
+                            error_message=_worker_error(exc, s.plan_id in retried), finished=_now())
+        del fut
         if o.status == "cancelled" and cancelled is None:
             cancelled = CancelledError("the batch was stopped")
         outcomes[s.plan_id] = o
@@ -1164,6 +1321,15 @@ def _run_on(client, out, todo, outcomes, hot_opts, numba_threads, progress, n_be
         outcomes.setdefault(s.plan_id, PlanOutcome(plan_id=s.plan_id, building=s.building,
                                                    floor=s.floor, path=s.path, status="cancelled"))
     return len(capacity), link, cancelled
+
+
+def _worker_error(exc, retried):
+    msg = str(exc) or repr(exc)
+    if _killed_worker(exc):
+        msg += ("; " if msg else "") + ("it died again on a fresh worker: it probably needs more memory "
+                                        "than a worker has (--memory-limit), or crashes the worker"
+                                        if retried else "its worker died")
+    return msg
 
 
 # ---------------------------------------------------------------------------
@@ -1210,6 +1376,11 @@ def merge_outputs(output, path, *, target_crs=None):
     pair per CRS: ``rooms_epsg25832``, ``doors_epsg25832``, ...  The
     attribute table ``summary`` has one row per plan of the records
     (:data:`SUMMARY_COLUMNS`, ``error_kind``/``error_message`` of failures).
+
+    A done plan whose output is missing, unreadable or not what the batch
+    wrote (its size or SHA-256 differs from the record) is left out, with
+    ``status`` ``failed`` and ``error_kind`` ``BrokenOutput`` in the summary,
+    and a :class:`BatchWarning` names it; the other plans are merged.
     """
     import geopandas as gpd
     import pandas as pd
@@ -1231,18 +1402,33 @@ def merge_outputs(output, path, *, target_crs=None):
             raise ArgumentError(f"target_crs {target_crs!r} is not a CRS: {exc}") from None
     groups = {}
     summary = []
+    broken = []
     for plan_id in sorted(records):
         rec = records[plan_id]
-        summary.append({"plan": plan_id, "building": rec.get("building", ""),
-                        "floor": rec.get("floor", ""), "status": rec.get("status"),
-                        "rooms": rec.get("rooms"), "doors": rec.get("doors"),
-                        "free_area": rec.get("free_area"), "seconds": rec.get("seconds"),
-                        "error_kind": rec.get("error_kind"), "error_message": rec.get("error_message"),
-                        "output": rec.get("output")})
-        if rec.get("status") != "done" or not rec.get("output") or not Path(rec["output"]).is_file():
+        row = {"plan": plan_id, "building": rec.get("building", ""),
+               "floor": rec.get("floor", ""), "status": rec.get("status"),
+               "rooms": rec.get("rooms"), "doors": rec.get("doors"),
+               "free_area": rec.get("free_area"), "seconds": rec.get("seconds"),
+               "error_kind": rec.get("error_kind"), "error_message": rec.get("error_message"),
+               "output": rec.get("output")}
+        summary.append(row)
+        if rec.get("status") != "done" or not rec.get("output"):
             continue
-        for key in ("rooms", "doors"):
-            gdf = io.read_vector(rec["output"], layer=key, what="plan output")
+        # (a record of an older indoortopo has no checksums: its output is read as it is)
+        why = _output_problem(rec) if "outputs" in rec else None
+        frames = {}
+        if why is None:
+            try:
+                for key in ("rooms", "doors"):
+                    frames[key] = io.read_vector(rec["output"], layer=key, what="plan output")
+            except (FormatError, InputFileError) as exc:
+                why = str(exc)
+        if why is not None:  # one bad plan is left out and reported; the rest is merged
+            row.update(status="failed", error_kind="BrokenOutput",
+                       error_message=f"left out of the merge: {why}; rerun the batch to compute it again")
+            broken.append(f"{plan_id}: {why}")
+            continue
+        for key, gdf in frames.items():
             crs = gdf.crs
             if target is not None and crs is not None and (crs.is_projected or crs.is_geographic):
                 gdf = gdf.to_crs(target)
@@ -1264,4 +1450,12 @@ def merge_outputs(output, path, *, target_crs=None):
     table = pd.DataFrame(summary, columns=list(SUMMARY_COLUMNS))
     io.write_layers(p, layers, tables={"summary": table},
                     descriptions={"summary": "indoortopo batch summary: one row per plan"})
+    if broken:
+        warnings.warn(f"{len(broken)} plan(s) left out of the merged portfolio {p.name} (their outputs "
+                      f"are not what the batch wrote; rerun the batch to compute them again): "
+                      + "; ".join(broken), BatchWarning, stacklevel=2)
     return p
+
+
+class BatchWarning(UserWarning):
+    """Something about a batch the analyst should know (a plan left out of the merge)."""
