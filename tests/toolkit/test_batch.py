@@ -596,3 +596,47 @@ def test_lost_worker_retries_only_its_plan_on_a_fresh_worker(portfolio, tmp_path
     assert before  # plans finished before the kill ...
     for p, mtime in before.items():  # ... were not computed again
         assert _record_file(out, p).stat().st_mtime_ns == mtime, p
+
+
+def test_events_without_crs_are_reported_by_the_batch(cluster, tmp_path, capsys):
+    import warnings
+    _write_plan(tmp_path / "f0.tif", 0)
+    rooms = rooms_job(io.read_floorplan(tmp_path / "f0.tif")).layers["rooms"]
+    pts = [poly.representative_point() for j, poly in enumerate(rooms.geometry) for _ in range(j % 4 + 1)]
+    events = gpd.GeoDataFrame({"w": np.arange(len(pts), dtype=float)}, geometry=pts, crs=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # GDAL: no projection information
+        events.to_file(tmp_path / "events.gpkg", layer="events", driver="GPKG")
+    (tmp_path / "m.csv").write_text("path,id,events\nf0.tif,f0,events.gpkg\n")
+    code = main(["batch", str(tmp_path / "m.csv"), "-o", str(tmp_path / "out"), "--scheduler", cluster,
+                 "--permutations", "99", "-q"])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert ("indoortopo batch: warning: f0: the events have no CRS; the events are assumed to be in "
+            "the same coordinates as the rooms") in err
+    assert any("have no CRS" in w for w in _records(tmp_path / "out")["f0"]["warnings"])
+
+
+def test_manifest_alias_bomb_and_non_finite_numbers_are_refused(tmp_path, capsys):
+    bomb = "a: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+        f"{b}: &{b} [{', '.join([f'*{a}'] * 9)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
+    m = tmp_path / "m.yaml"
+    # the anchors inside a known column (old code formatted the whole value into the plan id)
+    inline = ", ".join(line.split(": ", 1)[1] for line in bomb.splitlines())
+    m.write_text(f"plans:\n  - {{path: plan.tif, id: [{inline}]}}\n")
+    with pytest.raises(FormatError, match=r"YAML manifest .*m.yaml expands to more than \d+ values"):
+        batch.read_manifest(m)
+    assert main(["batch", str(m), "-o", str(tmp_path / "out"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "billion laughs" in err and len(err) < 400 and not (tmp_path / "out").exists()
+    for value, match in ((".inf", "pixel_size must be a finite number, got inf"),
+                         (".nan", "pixel_size must be a finite number, got nan")):
+        m.write_text(f"plans:\n  - {{path: plan.tif, pixel_size: {value}}}\n")
+        with pytest.raises(ArgumentError, match=rf"manifest .*m.yaml, plan 1: {match}"):
+            batch.read_manifest(m)
+    (tmp_path / "m.csv").write_text("path,free_threshold\nplan.tif,inf\n")
+    with pytest.raises(ArgumentError, match=r"m.csv, line 2: free_threshold must be a finite number"):
+        batch.read_manifest(tmp_path / "m.csv")
+    m.write_text("plans:\n  - {path: plan.tif, band: [" + ", ".join(["1"] * 5000) + "]}\n")
+    with pytest.raises(ArgumentError, match=r"band must be an integer, got \[1, 1, 1, 1, 1, 1, \.\.\.\]$"):
+        batch.read_manifest(m)

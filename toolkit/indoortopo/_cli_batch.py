@@ -159,6 +159,9 @@ def run(args, progress):
           f"workers; outputs in {result.output}")
     for o in result.failed:
         print(f"  {o.plan_id}: {o.error_kind}: {o.error_message}")
+    for o in result.outcomes:
+        for note in o.warnings if o.status == "done" else ():
+            print(f"indoortopo batch: warning: {o.plan_id}: {note}", file=sys.stderr)
     if result.merged is not None:
         print(f"portfolio: {result.merged}")
     if result.failed:

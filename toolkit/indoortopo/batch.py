@@ -188,7 +188,8 @@ def _slug(text):
 
 
 def _blank(v):
-    return v is None or (isinstance(v, str) and not v.strip()) or (isinstance(v, float) and math.isnan(v))
+    # (a NaN is not blank: '.nan' in a YAML manifest is refused as a number, not ignored)
+    return v is None or (isinstance(v, str) and not v.strip())
 
 
 def _as_float(v, name, where):
@@ -534,7 +535,9 @@ class PlanOutcome:
     task's run time on its worker (``cpu_seconds`` its CPU time: less than
     ``seconds`` when other processes compete for the cores); ``peak_memory``
     the worker process's peak
-    resident memory in bytes after the task.
+    resident memory in bytes after the task.  ``warnings`` are what the
+    hotspots job said about the input (events without a CRS assumed in the
+    rooms' coordinates, events outside every room, reprojection).
     """
 
     plan_id: str
@@ -556,6 +559,7 @@ class PlanOutcome:
     error_kind: "str | None" = None
     error_message: "str | None" = None
     finished: "str | None" = None
+    warnings: tuple = ()
 
 
 SUMMARY_COLUMNS = ("plan", "building", "floor", "status", "rooms", "doors", "free_area", "seconds",
@@ -675,7 +679,7 @@ def _outcome_from_record(spec, rec, status):
         estimate=rec.get("estimate"),
         worker=rec.get("worker"), peak_memory=rec.get("peak_memory"),
         error_kind=rec.get("error_kind"), error_message=rec.get("error_message"),
-        finished=rec.get("finished"))
+        finished=rec.get("finished"), warnings=tuple(str(w) for w in rec.get("warnings") or ()))
 
 
 def _record(spec, outcome, checksum, events_checksum, options, outputs=None):
@@ -796,6 +800,7 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
         if _complete(rec, options, checksum, events_checksum)[0]:
             return _outcome_from_record(spec, rec, "done")
     tmp = None
+    notes = ()
     try:
         from . import io, jobs
         path = spec.path
@@ -811,10 +816,15 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
         if spec.events:
             from . import stats
             events = stats.read_events(spec.events, layer=spec.events_layer)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", stats.StatsWarning)
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", stats.StatsWarning)
                 hot = stats.hotspots(dict(layers), events, provenance={
                     "rooms_file": spec.path, "events_file": spec.events}, **hotspot_options)
+            said = [w for w in caught if issubclass(w.category, stats.StatsWarning)]
+            notes = tuple(dict.fromkeys(str(w.message) for w in said))  # kept in the record
+            for w in caught:
+                if w not in said:
+                    warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
             hot_layers = hot
         if _stopped(out):
             return PlanOutcome(status="cancelled", **base)
@@ -832,7 +842,7 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
             free_area=float(plan.free_area), crs=layers["rooms"].crs.to_wkt() if layers["rooms"].crs else None,
             seconds=round(time.perf_counter() - t0, 6),
             cpu_seconds=round(time.process_time() - c0, 6), worker=_worker_name(),
-            peak_memory=_peak_rss(), finished=_now(), **base)
+            peak_memory=_peak_rss(), finished=_now(), warnings=notes, **base)
         _write_record(out, spec, outcome, checksum, events_checksum, options,
                       _fingerprints([target, *(f for f in written if Path(f) != target)]))
         return outcome
