@@ -44,7 +44,8 @@ whose output was truncated, emptied, replaced or deleted is computed again
 time (its result was lost with a worker) finds its record and returns it.
 
 *Lost workers.*  A plan whose worker died (``KilledWorker``) is submitted once
-more, alone on a fresh worker (an idle one is restarted), before it is
+more, alone on a fresh worker (the idle worker using the least memory, such
+as one its nanny just restarted), before it is
 recorded as failed; finished plans are never submitted again.
 
 *Order.*  Plans are submitted largest first (by their memory estimate), so
@@ -1203,21 +1204,16 @@ def _killed_worker(exc):
 
 
 def _fresh_worker(client):
-    """Address of a worker with no memory left over from earlier plans (restarted when idle), or None."""
+    """Address of the idle worker using the least memory (one its nanny just restarted), or None.
+
+    (Workers are not restarted on purpose: that races with a nanny restarting
+    the worker it lost, and Debian 12's distributed can end up with none.)
+    """
     try:
         processing = client.processing()
         workers = client.scheduler_info()["workers"]
-        idle = [a for a in workers if not processing.get(a)]
-        if idle:
-            addr = min(idle, key=lambda a: (workers[a].get("metrics") or {}).get("memory") or 0)
-            try:  # a new process: nothing left of earlier plans (needs a nanny)
-                client.restart_workers([addr], timeout=60)
-            except Exception:  # noqa: BLE001 - no nanny, or it took too long: use it as it is
-                pass
-            workers = client.scheduler_info()["workers"]
-        processing = client.processing()
         pool = [a for a in workers if not processing.get(a)] or list(workers)
-        return min(pool, key=lambda a: (workers[a].get("metrics") or {}).get("memory") or 0)
+        return min(pool, key=lambda a: (workers[a].get("metrics") or {}).get("memory") or 0) if pool else None
     except Exception:  # noqa: BLE001 - the scheduler places the retry itself
         return None
 
