@@ -606,12 +606,15 @@ def test_events_without_crs_are_reported_by_the_batch(cluster, tmp_path, capsys)
     events = gpd.GeoDataFrame({"w": np.arange(len(pts), dtype=float)}, geometry=pts, crs=None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # GDAL: no projection information
-        events.to_file(tmp_path / "events.gpkg", layer="events", driver="GPKG")
-    (tmp_path / "m.csv").write_text("path,id,events\nf0.tif,f0,events.gpkg\n")
+        # a shapefile without .prj (a GeoPackage gets an undefined geographic CRS with fiona)
+        events.to_file(tmp_path / "events.shp")
+    assert not (tmp_path / "events.prj").exists()
+    (tmp_path / "m.csv").write_text("path,id,events\nf0.tif,f0,events.shp\n")
     code = main(["batch", str(tmp_path / "m.csv"), "-o", str(tmp_path / "out"), "--scheduler", cluster,
                  "--permutations", "99", "-q"])
-    err = capsys.readouterr().err
-    assert code == 0, err
+    captured = capsys.readouterr()
+    err = captured.err
+    assert code == 0, captured.out
     assert ("indoortopo batch: warning: f0: the events have no CRS; the events are assumed to be in "
             "the same coordinates as the rooms") in err
     assert any("have no CRS" in w for w in _records(tmp_path / "out")["f0"]["warnings"])
