@@ -1,6 +1,7 @@
 """indoortopo.stats: weights, values, Gi*, LISA, global autocorrelation, CLI, bad input."""
 
 import json
+import math
 import warnings
 
 import geopandas as gpd
@@ -109,8 +110,118 @@ def test_islands_warned_and_defined():
     assert (lisa.I[4], lisa.cluster[4], lisa.quadrant[4]) == (0.0, "island", "island")
     assert np.isfinite(gi.z).all() and np.isfinite(lisa.I).all()
     assert glob.n == 4  # the island is left out
-    direct = esda.Moran(np.array([1, 5, 9, 2.0]), stats._prepare([1, 5, 9, 2, 100], w)[3])
-    assert glob.moran_i == pytest.approx(direct.I)
+    # the other four rooms are the path 1-2-3-4 (row-standardised): the textbook formulas
+    book = textbook(np.array([1, 5, 9, 2.0]), _path_matrix(4, row_standardised=True))
+    assert (glob.moran_i, glob.geary_c) == pytest.approx((book["moran_i"], book["geary_c"]))
+    assert (glob.moran_z, glob.geary_z) == pytest.approx((book["moran_z"], book["geary_z"]))
+    np.testing.assert_allclose(lisa.I[:4], book["local_i"])
+    np.testing.assert_allclose(gi.z[:4], textbook(np.array([1, 5, 9, 2.0]), _path_matrix(4))["gi_z"])
+
+
+# ------------------------------------------------------------------ textbook formulas
+
+
+def _path_matrix(n, row_standardised=False):
+    """Dense weights of the path 1-2-...-n (binary, or each row divided by its sum)."""
+    w = np.zeros((n, n))
+    i = np.arange(n - 1)
+    w[i, i + 1] = w[i + 1, i] = 1.0
+    return w / w.sum(axis=1, keepdims=True) if row_standardised else w
+
+
+def textbook(x, w):
+    """Gi*, local and global Moran's I and Geary's C from their formulas, in plain numpy.
+
+    ``w`` is a dense (n, n) weight matrix with a zero diagonal.  Written from the
+    papers, independently of esda:
+
+    * Gi* (Getis & Ord 1992, doi:10.1111/j.1538-4632.1992.tb00261.x; Ord & Getis 1995,
+      doi:10.1111/j.1538-4632.1995.tb00912.x), binary weights with the room itself
+      included: G*_i = sum_j w_ij x_j / sum_j x_j, and
+      z_i = (sum_j w_ij x_j - xbar W_i) / (s sqrt((n S_i - W_i^2) / (n - 1))) with
+      W_i = sum_j w_ij, S_i = sum_j w_ij^2, s^2 = sum x^2 / n - xbar^2.
+    * Local Moran (Anselin 1995, doi:10.1111/j.1538-4632.1995.tb00338.x) with the
+      variance taken over n - 1 (as GeoDa and esda do): I_i = (n - 1) d_i sum_j w_ij d_j
+      / sum_k d_k^2, d = x - xbar.
+    * Moran's I = n / S0 * sum_ij w_ij d_i d_j / sum d^2 and Geary's C = (n - 1) / (2 S0)
+      * sum_ij w_ij (x_i - x_j)^2 / sum d^2, with their variances under normality
+      (Cliff & Ord 1981): Var(I) = (n^2 S1 - n S2 + 3 S0^2) / ((n^2 - 1) S0^2) - E(I)^2,
+      E(I) = -1 / (n - 1); Var(C) = ((2 S1 + S2)(n - 1) - 4 S0^2) / (2 (n + 1) S0^2).
+    """
+    n = len(x)
+    d = x - x.mean()
+    s0 = w.sum()
+    s1 = 0.5 * ((w + w.T) ** 2).sum()
+    s2 = ((w.sum(axis=1) + w.sum(axis=0)) ** 2).sum()
+    out = {}
+    ws = (w > 0) + np.eye(n)  # binary, the room itself included
+    wi, si = ws.sum(axis=1), (ws ** 2).sum(axis=1)
+    s = np.sqrt((x ** 2).mean() - x.mean() ** 2)
+    out["gi"] = ws @ x / x.sum()
+    out["gi_z"] = (ws @ x - x.mean() * wi) / (s * np.sqrt((n * si - wi ** 2) / (n - 1)))
+    out["local_i"] = (n - 1) * d * (w @ d) / (d ** 2).sum()
+    out["moran_i"] = n / s0 * (d @ w @ d) / (d ** 2).sum()
+    ei = -1.0 / (n - 1)
+    var_i = (n ** 2 * s1 - n * s2 + 3 * s0 ** 2) / ((n ** 2 - 1) * s0 ** 2) - ei ** 2
+    out["moran_z"] = (out["moran_i"] - ei) / np.sqrt(var_i)
+    out["geary_c"] = (n - 1) / (2 * s0) * (w * (x[:, None] - x[None, :]) ** 2).sum() / (d ** 2).sum()
+    var_c = ((2 * s1 + s2) * (n - 1) - 4 * s0 ** 2) / (2 * (n + 1) * s0 ** 2)
+    out["geary_z"] = (out["geary_c"] - 1.0) / np.sqrt(var_c)
+    return out
+
+
+@pytest.mark.parametrize("transform", ["b", "r"])
+def test_statistics_equal_the_textbook_formulas_by_hand(transform):
+    """Four rooms on a path 1-2-3-4 with values x = 1, 3, 5, 7 (xbar = 4, d = -3, -1, 1, 3,
+    sum d^2 = 20, s^2 = 84/4 - 16 = 5).
+
+    Gi* (binary, self included): local sums 1+3 = 4, 1+3+5 = 9, 3+5+7 = 15, 5+7 = 12 of
+    16, so G* = 4/16, 9/16, 15/16, 12/16.  W_i = S_i = 2, 3, 3, 2, hence
+    z_1 = (4 - 4*2) / (sqrt5 sqrt((4*2 - 4)/3)) = -4 / sqrt(20/3) = -1.5492,
+    z_2 = (9 - 12) / (sqrt5 * 1) = -1.3416, z_3 = +1.3416, z_4 = +1.5492.
+
+    Binary weights: S0 = 6, S1 = 12, S2 = 2^2 + 4^2 + 4^2 + 2^2 = 40.  Lags of d: -1, -2, 2, 1;
+    local I_i = 3 d_i lag_i / 20 = 0.45, 0.3, 0.3, 0.45.  sum_ij w d_i d_j = 2 (3 - 1 + 3) = 10:
+    I = 4/6 * 10/20 = 1/3; Var(I) = (16*12 - 4*40 + 3*36) / (15*36) - 1/9 = 4/27, so
+    z = (1/3 + 1/3) / sqrt(4/27) = sqrt3.  Geary: sum w (x_i - x_j)^2 = 2 * 12 = 24,
+    C = 3/12 * 24/20 = 0.3; Var(C) = (64*3 - 144) / 360 = 2/15, z = -0.7 / sqrt(2/15) = -1.9170.
+
+    Row-standardised: S0 = 4, S1 = 2.25 + 1 + 2.25 = 5.5, column sums 0.5, 1.5, 1.5, 0.5 so
+    S2 = 1.5^2 + 2.5^2 + 2.5^2 + 1.5^2 = 17.  Lags: -1, -1, 1, 1; local I = 0.45, 0.15, 0.15,
+    0.45.  sum w d_i d_j = 3 + 1 + 1 + 3 = 8: I = 8/20 = 0.4; Var(I) = 68/240 - 1/9,
+    z = 1.7671.  Geary: sum w (x_i - x_j)^2 = 16, C = 3/8 * 16/20 = 0.3; Var(C) =
+    ((11 + 17) * 3 - 64) / 160 = 0.125, z = -0.7 / sqrt(0.125) = -1.9799.
+    """
+    x = np.array([1, 3, 5, 7.0])
+    hand = {
+        "b": dict(local_i=[0.45, 0.3, 0.3, 0.45], moran_i=1 / 3, moran_z=math.sqrt(3),
+                  geary_c=0.3, geary_z=-0.7 / math.sqrt(2 / 15)),
+        "r": dict(local_i=[0.45, 0.15, 0.15, 0.45], moran_i=0.4,
+                  moran_z=(0.4 + 1 / 3) / math.sqrt(68 / 240 - 1 / 9),
+                  geary_c=0.3, geary_z=-0.7 / math.sqrt(0.125)),
+    }[transform]
+    gi_hand = [-4 / math.sqrt(20 / 3), -3 / math.sqrt(5), 3 / math.sqrt(5), 4 / math.sqrt(20 / 3)]
+    book = textbook(x, _path_matrix(4, row_standardised=transform == "r"))
+    for key, value in hand.items():  # the formulas reproduce the hand computation
+        np.testing.assert_allclose(book[key], value, err_msg=key)
+    np.testing.assert_allclose(book["gi_z"], gi_hand)
+    np.testing.assert_allclose(book["gi"], [4 / 16, 9 / 16, 15 / 16, 12 / 16])
+
+    rooms = gpd.GeoDataFrame({"room_id": [1, 2, 3, 4]},
+                             geometry=[box(i, 0, i + 0.9, 1) for i in range(4)], crs=CRS)
+    adj = pd.DataFrame({"room_a": [1, 2, 3], "room_b": [2, 3, 4]})
+    w = stats.room_weights(rooms, adjacency=adj, transform=transform)
+    gi = stats.local_gi(x, w, permutations=0, inference="norm")
+    lisa = stats.local_moran(x, w, permutations=9)
+    glob = stats.global_autocorrelation(x, w, permutations=0)
+    np.testing.assert_allclose(gi.z, gi_hand)
+    np.testing.assert_allclose(gi.g, book["gi"])
+    np.testing.assert_allclose(gi.p_norm, [math.erfc(abs(z) / math.sqrt(2)) for z in gi_hand])
+    np.testing.assert_allclose(lisa.I, hand["local_i"])
+    assert lisa.quadrant.tolist() == ["LL", "LL", "HH", "HH"]
+    assert (glob.moran_i, glob.moran_z, glob.geary_c, glob.geary_z) == pytest.approx(
+        (hand["moran_i"], hand["moran_z"], hand["geary_c"], hand["geary_z"]))
+    assert glob.moran_ei == pytest.approx(-1 / 3) and glob.geary_ec == 1.0
 
 
 # ------------------------------------------------------------------ values
@@ -225,6 +336,15 @@ def test_statistics_equal_esda_on_the_same_weights(layers, transform):
     assert (glob.moran_i, glob.moran_z, glob.moran_p_norm) == pytest.approx((m.I, m.z_norm, m.p_norm))
     assert (glob.geary_c, glob.geary_z) == pytest.approx((c.C, c.z_norm))
     assert glob.geary_p_norm == pytest.approx(2 * c.p_norm)
+    # and independently of esda: the formulas on the 6 x 6 grid graph (rook neighbours)
+    r, col = cell_of(layers["rooms"])
+    grid = np.abs(r[:, None] - r[None, :]) + np.abs(col[:, None] - col[None, :]) == 1
+    dense = grid / grid.sum(axis=1, keepdims=True) if transform == "r" else grid * 1.0
+    book = textbook(y, dense)
+    np.testing.assert_allclose(gi.z, book["gi_z"])
+    np.testing.assert_allclose(lisa.I, book["local_i"])
+    assert (glob.moran_i, glob.moran_z, glob.geary_c, glob.geary_z) == pytest.approx(
+        (book["moran_i"], book["moran_z"], book["geary_c"], book["geary_z"]))
     again = stats.local_gi(y, w, permutations=99, seed=4)
     np.testing.assert_array_equal(again.p_sim, gi.p_sim)  # seeded
 
