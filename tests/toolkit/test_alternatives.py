@@ -7,6 +7,7 @@ import pytest
 from affine import Affine
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 
 from indoortopo import io, synthetic
 from indoortopo.alternatives import (
@@ -66,8 +67,13 @@ def test_two_corridors_give_exactly_two_alternatives(loop2, method):
     assert alts.count == 2
     assert sorted(corridor_of(a.route) for a in alts.routes) == ["bottom", "top"]
     assert [a.rank for a in alts.routes] == [1, 2]
-    assert {frozenset(a.rooms) for a in alts.routes} == {frozenset({1, 2, 3}), frozenset({2, 3, 4})} \
-        or len({frozenset(a.rooms) for a in alts.routes}) == 2
+    # each route crosses left room -> its corridor -> right room, in that order
+    lab = loop2.rooms.labels
+    left, right = lab[int(START[1]), int(START[0])], lab[int(GOAL[1]), int(GOAL[0])]
+    top, bottom = lab[4, 44], lab[28, 44]
+    assert len({left, right, top, bottom}) == 4
+    assert {corridor_of(a.route): a.rooms for a in alts.routes} == {
+        "top": (left, top, right), "bottom": (left, bottom, right)}
     for a in alts.routes:
         assert_walkable(loop2, a.route)
         assert a.route.geometry.length == pytest.approx(a.route.length)
@@ -265,10 +271,10 @@ def test_random_plans_give_valid_distinct_routes(seed, method):
         r, c = rng.integers(3, 18), rng.integers(3, 24)
         free[r:r + rng.integers(2, 6), c:c + rng.integers(2, 6)] = False
     router = Router(free)
-    rr, cc = np.nonzero(router._parts == router._parts[2, 2]) if free[2, 2] else np.nonzero(free)
-    i, j = rng.integers(rr.size, size=2)
-    if (rr[i], cc[i]) == (rr[j], cc[j]) or router._parts[rr[i], cc[i]] != router._parts[rr[j], cc[j]]:
-        return
+    # two distinct pixels of the largest 4-connected part (no corner cutting): always valid
+    labels, _ = ndimage.label(free)
+    rr, cc = np.nonzero(labels == 1 + np.argmax(np.bincount(labels.ravel())[1:]))
+    i, j = rng.choice(rr.size, size=2, replace=False)
     a, b = (cc[i] + 0.5, rr[i] + 0.5), (cc[j] + 0.5, rr[j] + 0.5)
     alts = alternatives(router, a, b, k=3, method=method, distinct="sequence:1", max_stretch=2.0)
     assert alts.routes[0].route.cost == pytest.approx(router.route(a, b).cost, rel=1e-9)
