@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
@@ -125,8 +125,7 @@ def test_close_gaps_errors():
 @given(arrays(bool, st.tuples(st.integers(1, 14), st.integers(1, 14))),
        st.floats(0.0, 20.0), st.floats(0.0, 4.0))
 def test_invariants(free, area, width):
-    if not free.any():
-        return
+    assume(free.any())
     filled = clean.remove_specks(free, pixel_size=1.0, max_area_m2=area, walkable=False)
     assert (filled >= free).all()
     dropped = clean.remove_specks(free, pixel_size=1.0, max_area_m2=area, blocked=False)

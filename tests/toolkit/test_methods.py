@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
 from indoortopo import synthetic
@@ -128,8 +128,7 @@ def test_noise_robustness():
 @given(arrays(bool, st.tuples(st.integers(2, 16), st.integers(2, 16))),
        st.sampled_from([None, 0.05, 0.5]))
 def test_partition_invariants(free, pixel_size):
-    if not free.any():
-        return
+    assume(free.any())
     p = contraction_pyramid(free)
     tree = component_tree(p)
     room = merge_kernels(p, tree, pixel_size=pixel_size)

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -42,16 +42,14 @@ def test_degree_counts_free_neighbours():
 @settings(max_examples=150, deadline=None)
 @given(plans)
 def test_height_equals_literal_peeling(free):
-    if not free.any():
-        return
+    assume(free.any())
     np.testing.assert_array_equal(height_map(free), naive_height(free))
 
 
 @settings(max_examples=60, deadline=None)
 @given(plans, st.integers(0, 4))
 def test_layers_and_components(free, tau):
-    if not free.any():
-        return
+    assume(free.any())
     p = contraction_pyramid(free)
     h = naive_height(free)
     np.testing.assert_array_equal(p.layer(tau), h > tau)

@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
@@ -78,8 +78,7 @@ def test_unknown_method():
 @settings(max_examples=60, deadline=None)
 @given(arrays(bool, st.tuples(st.integers(2, 14), st.integers(2, 14))))
 def test_partition_invariants(free):
-    if not free.any():
-        return
+    assume(free.any())
     p = contraction_pyramid(free)
     tree = component_tree(p)
     rooms = segment_rooms(p, tree=tree, method="paper")

@@ -8,6 +8,7 @@ import pytest
 from affine import Affine
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -208,23 +209,33 @@ def test_costs_equal_edge_sums_and_scipy_on_random_plans(weighting, corner_cutti
 
 @st.composite
 def plans(draw):
+    """A random plan, a corner-cutting choice and two distinct pixels that are connected.
+
+    Valid by construction (every example reaches the assertions): a whole row is made
+    walkable and both ends are drawn from its connected part, found with scipy
+    (8-connected with corner cutting, 4-connected without -- a diagonal step without
+    corner cutting needs both sides free, so it never joins two 4-components).
+    """
     rows = draw(st.integers(3, 14))
     cols = draw(st.integers(3, 14))
     bits = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
     free = np.array(bits, dtype=bool).reshape(rows, cols)
-    free[draw(st.integers(0, rows - 1)), :] = True  # at least one connected row
-    a = (draw(st.integers(0, rows - 1)), draw(st.integers(0, cols - 1)))
-    b = (draw(st.integers(0, rows - 1)), draw(st.integers(0, cols - 1)))
-    return free, a, b
+    row = draw(st.integers(0, rows - 1))
+    free[row, :] = True  # at least one connected row
+    corner_cutting = draw(st.booleans())
+    labels, _ = ndimage.label(free, np.ones((3, 3)) if corner_cutting else None)
+    rr, cc = np.nonzero(labels == labels[row, 0])
+    i = draw(st.integers(0, rr.size - 1))
+    j = draw(st.integers(0, rr.size - 2))
+    j += j >= i
+    return free, (int(rr[i]), int(cc[i])), (int(rr[j]), int(cc[j])), corner_cutting
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(plans(), st.booleans(), st.sampled_from(["height", "plain"]))
-def test_route_never_enters_walls_or_cuts_corners(case, corner_cutting, weighting):
-    free, a, b = case
+@given(plans(), st.sampled_from(["height", "plain"]))
+def test_route_never_enters_walls_or_cuts_corners(case, weighting):
+    free, a, b, corner_cutting = case
     router = Router(free, weighting=weighting, corner_cutting=corner_cutting)
-    if not (free[a] and free[b]) or a == b or router._parts[a] != router._parts[b]:
-        return
     route = router.route(centre(a), centre(b))
     p = route.pixels
     assert p[0].tolist() == list(a) and p[-1].tolist() == list(b)

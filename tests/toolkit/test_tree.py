@@ -3,7 +3,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -73,8 +73,7 @@ def test_nested_split_three_rooms():
 @settings(max_examples=80, deadline=None)
 @given(arrays(bool, st.tuples(st.integers(1, 12), st.integers(1, 12)), elements=st.booleans()))
 def test_tree_equals_naive_layer_by_layer_tree(free):
-    if not free.any():
-        return
+    assume(free.any())
     _compare_with_naive(free)
 
 
@@ -83,8 +82,7 @@ def test_tree_equals_naive_layer_by_layer_tree(free):
 def test_tree_on_blocky_random_plans(seed):
     rng = np.random.default_rng(seed)
     free = np.kron(rng.random((5, 6)) < 0.7, np.ones((3, 3), bool))
-    if not free.any():
-        return
+    assume(free.any())
     _compare_with_naive(free)
 
 
