@@ -14,6 +14,7 @@
 #   PYTEST_ARGS    extra pytest arguments for every test-* target
 #   TOOLKIT_TESTS  paths for test-pypi / test-debian      (tests/toolkit)
 #   PLUGIN_TESTS   paths for test-qgis                    (tests/plugin)
+#   HYPOTHESIS_PROFILE  ci (derandomised) or dev           (ci)
 
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
@@ -34,6 +35,9 @@ PYTEST_QGIS_PLUGIN := pytest_qgis
 TOOLKIT_TESTS ?= tests/toolkit toolkit/indoortopo
 PLUGIN_TESTS ?= tests/plugin
 PYTEST_ARGS ?=
+# Hypothesis settings profile of the test-* targets (tests/toolkit/conftest.py):
+# ci = derandomised, a fixed number of examples, no example database.
+HYPOTHESIS_PROFILE ?= ci
 
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 export PIP_NO_INPUT := 1
@@ -105,19 +109,25 @@ bench: $(VENV)/.stamp ## run every benchmarks/*.py (not _*.py) with the PyPI ven
 
 test: ## apt packages, then test-pypi, test-debian and test-qgis in that order; fails if any fails
 	bash scripts/setup-debian.sh
-	@failed=(); \
+	@failed=(); logs=$$(mktemp -d); trap 'rm -rf "$$logs"' EXIT; \
 	for t in test-pypi test-debian test-qgis; do \
 	  echo "==== make $$t"; \
-	  $(MAKE) --no-print-directory $$t || failed+=("$$t"); \
+	  $(MAKE) --no-print-directory $$t 2>&1 | tee "$$logs/$$t.log" || failed+=("$$t"); \
+	done; \
+	echo "==== skips (pytest -ra: [count] test file:line: reason)"; \
+	for t in test-pypi test-debian test-qgis; do \
+	  summary=$$(grep -E '^=+ .* in [0-9.]+s' "$$logs/$$t.log" | tail -1 | sed -E 's/^=+ //; s/ =+$$//'); \
+	  echo "$$t: $${summary:-no pytest summary}"; \
+	  grep -E '^SKIPPED' "$$logs/$$t.log" | sed 's/^/    /' || echo "    no skips"; \
 	done; \
 	if [ $${#failed[@]} -ne 0 ]; then echo "==== FAILED: $${failed[*]}"; exit 1; fi; \
 	echo "==== all test targets passed"
 
 test-pypi: $(VENV)/.stamp ## toolkit tests on the PyPI stack
-	$(PYPI_ENV) $(VENV)/bin/python -m pytest $(TOOLKIT_TESTS) $(PYTEST_ARGS)
+	$(PYPI_ENV) HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(VENV)/bin/python -m pytest $(TOOLKIT_TESTS) $(PYTEST_ARGS)
 
 test-debian: $(DEBIAN_VENV)/.stamp ## toolkit tests on the Debian 12 stack (PYTHONPATH=toolkit)
-	$(DEBIAN_ENV) $(DEBIAN_VENV)/bin/python -m pytest -p no:$(PYTEST_QGIS_PLUGIN) $(TOOLKIT_TESTS) $(PYTEST_ARGS)
+	$(DEBIAN_ENV) HYPOTHESIS_PROFILE=$(HYPOTHESIS_PROFILE) $(DEBIAN_VENV)/bin/python -m pytest -p no:$(PYTEST_QGIS_PLUGIN) $(TOOLKIT_TESTS) $(PYTEST_ARGS)
 
 # QGIS_CUSTOM_CONFIG_PATH is set for any QGIS started outside pytest-qgis;
 # pytest-qgis 5 itself overrides it with <rootdir>/.qgis-settings (gitignored).

@@ -151,7 +151,8 @@ def test_components(plugin, office_tif, expected):
 
 
 def test_evaluate_segmentation(plugin, office_tif, office_truth_tif, expected, tmp_path):
-    ev = pytest.importorskip("indoortopo.evaluate")
+    from indoortopo import evaluate as ev
+
     labels = tmp_path / "labels.tif"
     processing.run("indoortopo:rooms", {
         "INPUT": str(office_tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",

@@ -75,8 +75,9 @@ def _qgis_process(args, config, timeout=900):
 
 @pytest.mark.slow
 def test_installed_zip_runs_in_qgis_process(plugin_zip, tmp_path, office_tif, expected):
-    if not os.access(QGIS_PROCESS, os.X_OK):
-        pytest.skip(f"{QGIS_PROCESS} not found")
+    # QGIS is what this suite tests: its qgis_process missing is a broken setup, not a skip
+    assert os.access(QGIS_PROCESS, os.X_OK), \
+        f"{QGIS_PROCESS} not found: install QGIS with 'bash scripts/setup-debian.sh'"
     config = tmp_path / "qgis-config"
     plugins = config / "profiles" / "default" / "python" / "plugins"
     plugins.mkdir(parents=True)

@@ -12,20 +12,18 @@ import threading
 import time
 from pathlib import Path
 
+import distributed  # a hard dependency of indoortopo (dask[distributed]): missing = failure
+import geopandas as gpd
 import numpy as np
+import pandas as pd
 import pytest
+import rasterio
+from affine import Affine
 
-distributed = pytest.importorskip("distributed", reason="indoortopo.batch needs dask.distributed")
-
-import geopandas as gpd  # noqa: E402
-import pandas as pd  # noqa: E402
-import rasterio  # noqa: E402
-from affine import Affine  # noqa: E402
-
-from indoortopo import batch, io, synthetic  # noqa: E402
-from indoortopo.cli import main  # noqa: E402
-from indoortopo.errors import ArgumentError, CancelledError, FormatError, InputFileError  # noqa: E402
-from indoortopo.jobs import BYTES_PER_PIXEL, rooms_job  # noqa: E402
+from indoortopo import batch, io, synthetic
+from indoortopo.cli import main
+from indoortopo.errors import ArgumentError, CancelledError, FormatError, InputFileError
+from indoortopo.jobs import BYTES_PER_PIXEL, rooms_job
 
 N_PLANS = 10
 CORRUPT = 3          # plan index whose file is not a raster

@@ -358,7 +358,6 @@ def test_connectors_from_a_geopackage_and_inline(tmp_path):
 def test_building_hotspots_use_vertical_adjacency_and_floor_of_events():
     import geopandas as gpd
     from indoortopo.building import building_hotspots, building_room_graph, floor_summary
-    pytest.importorskip("esda")
     res = building_rooms(two_floors())
     rooms, adj = building_room_graph(res)
     lab = res.floors["F0"].rooms.labels
@@ -393,7 +392,6 @@ def test_building_hotspots_use_vertical_adjacency_and_floor_of_events():
 
 def test_cli_building_hotspots(tmp_path, capsys):
     import geopandas as gpd
-    pytest.importorskip("esda")
     path = write_building(tmp_path)
     pts = [Point(xy(*ROOM_A))] * 3 + [Point(xy(*ROOM_B))]
     gpd.GeoDataFrame({"floor": ["F1", "F1", "F1", "F0"]}, geometry=pts, crs="EPSG:25832").to_file(

@@ -5,16 +5,13 @@ import html
 import io as _bio
 import re
 
+import geopandas as gpd
 import numpy as np
 import pytest
 
-pytest.importorskip("esda")
-
-import geopandas as gpd  # noqa: E402
-
-from indoortopo import _building_sample as bs  # noqa: E402
-from indoortopo import io, report, stats  # noqa: E402
-from indoortopo.building import (  # noqa: E402
+from indoortopo import _building_sample as bs
+from indoortopo import io, report, stats
+from indoortopo.building import (
     Building,
     building_hotspots,
     building_room_graph,
@@ -22,8 +19,8 @@ from indoortopo.building import (  # noqa: E402
     floor_summary,
     load_building,
 )
-from indoortopo.cli import main  # noqa: E402
-from indoortopo.errors import ArgumentError, OutputPathError  # noqa: E402
+from indoortopo.cli import main
+from indoortopo.errors import ArgumentError, OutputPathError
 
 PERMUTATIONS = 999
 

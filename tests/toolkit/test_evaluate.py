@@ -295,7 +295,7 @@ def test_truth_from_colours_rejects_bad_ignore():
 
 
 def _write(path, bands):
-    rasterio = pytest.importorskip("rasterio")
+    import rasterio
     from rasterio.errors import NotGeoreferencedWarning
 
     bands = np.asarray(bands)
