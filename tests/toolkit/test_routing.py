@@ -42,22 +42,27 @@ def box(rows, cols):
 # --------------------------------------------------------------------------- reference graph
 
 
-def reference_graph(free, height, step_length, weighting, corner_cutting, blend=0.5):
-    """An independent CSR graph of the same weights (one python loop per pixel)."""
+def reference_graph(free, height, pixel, weighting, corner_cutting, blend=0.5):
+    """An independent CSR graph of the same weights (one python loop per pixel).
+
+    ``pixel`` = (width, height) of a pixel in map units: a step is ``width`` across,
+    ``height`` up or down, and ``hypot(width, height)`` diagonally (1 and sqrt(2) for
+    square unit pixels) -- derived here, not read from the router.
+    """
     rows, cols = free.shape
     index = -np.ones(free.shape, dtype=np.int64)
     index[free] = np.arange(int(free.sum()))
     steps = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
     i_, j_, w_ = [], [], []
     for r, c in zip(*np.nonzero(free)):
-        for k, (dr, dc) in enumerate(steps):
+        for dr, dc in steps:
             rr, cc = r + dr, c + dc
             if not (0 <= rr < rows and 0 <= cc < cols and free[rr, cc]):
                 continue
             if dr and dc and not corner_cutting and not (free[r + dr, c] and free[r, c + dc]):
                 continue
             s = height[r, c] + height[rr, cc]
-            w = step_length[k]
+            w = math.hypot(dc * pixel[0], dr * pixel[1])
             if weighting == "height":
                 w = w / s
             elif weighting == "blend":
@@ -173,6 +178,28 @@ def test_reuse_gives_the_same_routes_as_fresh_routers():
         np.testing.assert_array_equal(got.pixels, fresh.pixels)
 
 
+@pytest.mark.parametrize("transform, pixel", [
+    (Affine.identity(), (1.0, 1.0)),
+    (Affine(0.5, 0.0, 10.0, 0.0, -0.3, 20.0), (0.5, 0.3)),  # non-square pixels, y up
+])
+def test_step_lengths_of_square_and_non_square_pixels(transform, pixel):
+    """Plain costs of straight and diagonal runs in an open box: 1 and sqrt(2) per step for
+    unit pixels, width / height / hypot(width, height) otherwise."""
+    router = Router(box(6, 6), transform=transform, weighting="plain")
+
+    def cost(a, b):
+        t = transform
+        return router.route((t.c + (a[1] + 0.5) * t.a, t.f + (a[0] + 0.5) * t.e),
+                            (t.c + (b[1] + 0.5) * t.a, t.f + (b[0] + 0.5) * t.e)).cost
+
+    w, h = pixel
+    assert cost((1, 1), (1, 6)) == pytest.approx(5 * w, rel=1e-12)
+    assert cost((1, 1), (6, 1)) == pytest.approx(5 * h, rel=1e-12)
+    assert cost((1, 1), (4, 4)) == pytest.approx(3 * math.hypot(w, h), rel=1e-12)
+    if pixel == (1.0, 1.0):
+        assert cost((1, 1), (4, 4)) == pytest.approx(3 * SQ2, rel=1e-12)
+
+
 # --------------------------------------------------------------------------- scipy cross-check
 
 
@@ -185,7 +212,7 @@ def test_costs_equal_edge_sums_and_scipy_on_random_plans(weighting, corner_cutti
     t = Affine(0.5, 0.0, 10.0, 0.0, -0.3, 20.0)  # non-square pixels, y up
     pyr = contraction_pyramid(free)
     router = Router(pyr, transform=t, weighting=weighting, corner_cutting=corner_cutting)
-    graph, index = reference_graph(free, pyr.height, router.step_length, weighting, corner_cutting)
+    graph, index = reference_graph(free, pyr.height, (0.5, 0.3), weighting, corner_cutting)
     rr, cc = np.nonzero(free)
     parts = router._parts
     checked = 0
