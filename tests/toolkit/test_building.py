@@ -1,5 +1,6 @@
 """Multi-floor buildings: file format, validation, vertical adjacency, routes across floors, CLI."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -440,7 +441,7 @@ def test_guidance_across_two_floors_names_the_connector(n):
     for a, z in zip(g.instructions, g.instructions[1:]):
         assert z.dist_from == pytest.approx(a.dist_to)
     assert all(isinstance(i, BuildingInstruction) and isinstance(i, Instruction) for i in g.instructions)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError, match="cannot assign to field 'text'"):
         c.text = "x"  # frozen
 
 
