@@ -147,4 +147,13 @@ def test_evaluate_scores_a_run_against_its_own_ground_truth(tmp_path, capsys):
     assert scores["n_rooms"] == 2 and scores["n_segments"] == 2
     assert scores["f1"] == 1.0 and scores["mean_iou"] > 0.95
     assert "mean_iou" in capsys.readouterr().out
-    assert run("evaluate", tmp_path / "nope.tif", tmp_path / "gt.tif", "-q") == 2
+    # a missing input: exit 2, a message naming it in the CLI's words, no output file
+    assert run("evaluate", tmp_path / "nope.tif", tmp_path / "gt.tif", "-o", tmp_path / "s2.json",
+               "-q") == 2
+    err = capsys.readouterr().err
+    assert f"predicted label raster PRED {tmp_path / 'nope.tif'} does not exist" in err
+    assert "--labels PRED.tif" in err and "ground-truth" not in err
+    assert run("evaluate", tmp_path / "pred.tif", tmp_path / "nogt.tif", "-o", tmp_path / "s2.json",
+               "-q") == 2
+    assert f"ground-truth file {tmp_path / 'nogt.tif'} does not exist" in capsys.readouterr().err
+    assert not (tmp_path / "s2.json").exists()

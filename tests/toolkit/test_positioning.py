@@ -390,7 +390,7 @@ def test_report_has_figures_and_baselines(strong_result, tmp_path):
 # ---------------------------------------------------------------- command line
 
 
-def test_cli_simulate_train_predict(tmp_path):
+def test_cli_simulate_train_predict(tmp_path, capsys):
     plan = synthetic.office_floor((300, 400), seed=5)
     tif = tmp_path / "floor.tif"
     io.write_raster(tif, plan.free.astype(np.uint8) * 255, transform=T, crs=CRS)
@@ -415,11 +415,17 @@ def test_cli_simulate_train_predict(tmp_path):
     counts = gpd.read_file(tmp_path / "pred.gpkg", layer="room_counts")
     assert len(pred) == len(fp) and counts["count"].sum() == len(fp)
     assert pd.read_csv(tmp_path / "counts.csv")["count"].sum() == len(fp)
+    capsys.readouterr()
     assert run("positioning", "predict", tmp_path / "m.joblib", tmp_path / "few.csv", "-o",
                tmp_path / "p2.gpkg", "-q") == 2
+    err = capsys.readouterr().err
+    assert "do not have the access points the model was trained on" in err
+    assert "missing (ap_006)" in err
     assert not (tmp_path / "p2.gpkg").exists()
     assert run("positioning", "train", tmp_path / "rooms.gpkg", tmp_path / "fp.gpkg", "-o",
                tmp_path / "m.pkl", "-q") == 2
+    assert f"model output {tmp_path / 'm.pkl'} must end in .joblib" in capsys.readouterr().err
+    assert not (tmp_path / "m.pkl").exists()
 
 
 def test_cli_error_messages(tmp_path, capsys):

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .errors import ArgumentError, IndoorTopoError
+from .errors import ArgumentError, IndoorTopoError, InputFileError
 
 __all__ = ["main"]
 
@@ -204,7 +204,12 @@ def _evaluate(args, progress):
     if args.output:
         io.check_output_path(args.output, "json")
     progress(0.0, f"reading {args.predicted} and {args.truth}")
-    pred = read_truth(args.predicted, fmt="labels")
+    predicted = Path(args.predicted).expanduser()
+    if not predicted.is_file():  # read_truth would call it the ground-truth file
+        what = "is a folder" if predicted.is_dir() else "does not exist"
+        raise InputFileError(f"predicted label raster PRED {predicted} {what}; give the labels "
+                             "written by 'indoortopo rooms PLAN -o ROOMS.gpkg --labels PRED.tif'")
+    pred = read_truth(predicted, fmt="labels")
     truth = read_truth(args.truth, fmt=args.gt_format)
     scores = evaluate(pred, truth, min_size=args.min_size)
     d = scores.as_dict()
