@@ -1,6 +1,7 @@
 """Bad inputs, missing dependencies and cancelling give clear QgsProcessingExceptions."""
 
-import time
+import contextlib
+import signal
 
 import numpy as np
 import pytest
@@ -124,14 +125,69 @@ def test_missing_dependencies_keep_the_provider_loadable(plugin, monkeypatch):
     del prov
 
 
-def test_cancelled_feedback_stops_promptly(plugin, office_tif):
+class _CancelAt(QgsProcessingFeedback):
+    """Cancels itself at its ``at``-th progress report; records every progress value after it."""
+
+    def __init__(self, at):
+        super().__init__()
+        self.at = at
+        self.reports = 0
+        self.after_cancel = []
+
+    def setProgress(self, progress):  # noqa: N802
+        self.reports += 1
+        if self.isCanceled():
+            self.after_cancel.append(progress)
+        super().setProgress(progress)
+        if self.reports == self.at:
+            self.cancel()
+
+
+@contextlib.contextmanager
+def _guard(seconds):
+    """Fail (instead of hanging the suite) if the block runs longer than ``seconds``."""
+    def expired(signum, frame):
+        raise TimeoutError(f"still running {seconds} s after the cancel request")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.parametrize("at", [1, 3])
+def test_cancelling_stops_at_the_next_progress_step_with_no_outputs(plugin, office_tif, tmp_path, at):
+    """What cancelling promises: the job stops at its next progress step (no progress is
+    reported after the request), raises 'Cancelled', and writes none of the outputs."""
+    out = {"ROOMS": tmp_path / "rooms.gpkg", "DOORS": tmp_path / "doors.gpkg",
+           "ADJACENCY": tmp_path / "adjacency.gpkg", "LABELS": tmp_path / "labels.tif"}
+    fb = _CancelAt(at)
+    with _guard(300), pytest.raises(QgsProcessingException, match="Cancelled by the user"):
+        processing.run("indoortopo:rooms", {"INPUT": str(office_tif),
+                                            **{k: str(v) for k, v in out.items()}}, feedback=fb)
+    assert fb.isCanceled() and fb.reports == at
+    assert fb.after_cancel == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_cancelled_before_the_start_runs_nothing(plugin, office_tif, tmp_path):
     fb = _Messages(cancel=True)
-    t0 = time.perf_counter()
-    msg = _run_error("indoortopo:rooms", {"INPUT": str(office_tif), **SINKS}, feedback=fb)
-    assert time.perf_counter() - t0 < 10
-    assert "Cancelled" in msg
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(office_tif),
+                                          "ROOMS": str(tmp_path / "rooms.gpkg"),
+                                          "DOORS": "TEMPORARY_OUTPUT",
+                                          "ADJACENCY": "TEMPORARY_OUTPUT"}, feedback=fb)
+    assert "Cancelled" in msg and fb.progress() == 0
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_missing_input_file(plugin, tmp_path):
-    with pytest.raises(QgsProcessingException):
-        processing.run("indoortopo:rooms", {"INPUT": str(tmp_path / "nope.tif"), **SINKS})
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(tmp_path / "nope.tif"),
+                                          "ROOMS": str(tmp_path / "rooms.gpkg"),
+                                          "DOORS": str(tmp_path / "doors.gpkg"),
+                                          "ADJACENCY": str(tmp_path / "adjacency.gpkg")})
+    assert "Floorplan raster" in msg or "INPUT" in msg, msg
+    assert "nope.tif" in msg, msg
+    assert list(tmp_path.iterdir()) == []

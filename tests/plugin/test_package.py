@@ -110,3 +110,6 @@ def test_installed_zip_runs_in_qgis_process(plugin_zip, tmp_path, office_tif, ex
     bad = _qgis_process(["run", "indoortopo:rooms", "--", f"INPUT={tmp_path / 'missing.tif'}",
                          f"ROOMS={tmp_path / 'x.gpkg'}"], config)
     assert bad.returncode != 0
+    said = bad.stdout + bad.stderr
+    assert "INPUT" in said and "missing.tif" in said, said[-3000:]
+    assert not (tmp_path / "x.gpkg").exists()
