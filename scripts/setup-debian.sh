@@ -14,6 +14,7 @@ packages=(
   python3-sklearn python3-dask python3-distributed
   qgis python3-qgis qgis-providers
   chromium  # headless browser check of the HTML hotspot report
+  xvfb      # X server for the QGIS desktop test (tests/plugin/test_desktop_gui.py)
 )
 # `setup-debian.sh --venv-only`: just what `python3 -m venv` needs (for the
 # PyPI venv on a fresh Debian machine, without pulling in QGIS).

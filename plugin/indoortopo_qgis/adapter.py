@@ -404,6 +404,8 @@ def vector_layer_to_gdf(layer, *, crs=None, transform_context=None, feedback=Non
                 raise QgsProcessingException(f"Cancelled by the user while reading {what}")
             if total and total > 0:
                 feedback.setProgressText(f"reading {what}: {i} of {total} features")
+    if feedback is not None:  # the real count (small layers never reach a multiple of 1000)
+        feedback.setProgressText(f"read {what}: {len(geoms)} features")
     geom_name = "geometry" if "geometry" not in names else "_geometry"
     data = {name: pd.Series(col, dtype=object if not col else None)
             for name, col in zip(names, columns)}

@@ -123,7 +123,7 @@ class AlternativesAlgorithm(RouteInputs):
         crs = self.outputCrs(result.plan)
         feedback.setProgressText("writing alternatives")
         dest, _ = self.writeSink(self.OUTPUT, result.layers["alternatives"], QgsWkbTypes.LineString,
-                                 crs, parameters, context, feedback)
+                                 crs, parameters, context, feedback, style="alternatives")
         alts = result.alternatives
         for a in alts.routes:
             feedback.pushInfo(f"route {a.rank}: {a.length:.6g} map units, stretch {a.stretch:.3f}, "

@@ -60,6 +60,13 @@ class IndoorTopoBase(QgsProcessingAlgorithm):
         """Add the algorithm's own parameters and outputs (after the shared ones)."""
         raise NotImplementedError
 
+    def postProcessAlgorithm(self, context, feedback):  # noqa: N802
+        """Outputs loaded without a style of their own are still placed by rank in the layer tree."""
+        from .. import layer_order
+
+        layer_order.attach_all(context)
+        return {}
+
     @staticmethod
     def _optional(parameters, key):
         """The parameter's value, or None when it is missing or left empty ("" or [])."""

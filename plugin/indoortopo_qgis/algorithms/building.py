@@ -210,7 +210,7 @@ class BuildingRoomsAlgorithm(BuildingAlgorithm):
                                (self.CONNECTOR_POINTS, "connectors", QgsWkbTypes.Point)):
             feedback.setProgressText(f"writing {name}")
             outputs[key], _ = self.writeSink(key, result.layers[name], wkb, crs, parameters, context,
-                                             feedback)
+                                             feedback, style=name)
         outputs[self.N_ROOMS] = int(len(result.layers["rooms"]))
         feedback.pushInfo(f"{len(result.layers['rooms'])} rooms on {len(building.floors)} floors, "
                           f"{len(result.vertical)} vertical edges")
@@ -426,7 +426,7 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         outputs = {}
         feedback.setProgressText("writing the route" + ("s" if alts is not None else ""))
         outputs[self.ROUTE], _ = self.writeSink(self.ROUTE, layer, QgsWkbTypes.LineString, crs,
-                                                parameters, context, feedback)
+                                                parameters, context, feedback, style="building_route")
         outputs[self.LENGTH] = float(route.length)
         outputs[self.COST] = float(route.cost)
         outputs[self.COUNT] = alts.count if alts is not None else 1

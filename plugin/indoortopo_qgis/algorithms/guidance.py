@@ -72,7 +72,7 @@ class GuidanceAlgorithm(RouteInputs):
         feedback.setProgressText("writing instruction segments")
         outputs[self.STEPS], _ = self.writeSink(self.STEPS, result.layers["steps"],
                                                 QgsWkbTypes.LineString, crs, parameters,
-                                                context, feedback)
+                                                context, feedback, style="steps")
         path = self.parameterAsFileOutput(parameters, self.MAP, context)
         if path:
             feedback.setProgressText("drawing the schematic map")

@@ -82,7 +82,7 @@ class RouteAlgorithm(RouteInputs):
         for key, name in ((self.ROUTE, "route"), (self.SEGMENTS, "segments")):
             feedback.setProgressText(f"writing {name}")
             outputs[key], _ = self.writeSink(key, result.layers[name], QgsWkbTypes.LineString,
-                                             crs, parameters, context, feedback)
+                                             crs, parameters, context, feedback, style=name)
         table = result.profile_table
         frame = gpd.GeoDataFrame(table, geometry=gpd.GeoSeries([None] * len(table)))
         outputs[self.PROFILE], _ = self.writeSink(self.PROFILE, frame, QgsWkbTypes.NoGeometry,
