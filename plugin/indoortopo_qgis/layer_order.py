@@ -5,8 +5,8 @@ QGIS adds each layer an algorithm loads on completion above the current layer
 could hide the doors and the room graph.  A layer post-processor
 (:class:`~qgis.core.QgsProcessingLayerPostProcessorInterface`, run by QGIS
 3.22 just after it added the layer to the project) gives every result a *rank*
-(:data:`RANKS`: points, then routes and other lines, then polygons, then
-rasters) and moves it within the contiguous block of results around it: above
+(:data:`RANKS`: tables, which draw nothing, then points, routes and other
+lines, polygons and rasters) and moves it within the contiguous block of results around it: above
 the first result of the same or a higher rank.  A run's results therefore read
 top-down as
 
@@ -41,7 +41,7 @@ RANKS = {
 
 #: Rank by geometry for the outputs without a style of their own.
 _BY_GEOMETRY = {QgsWkbTypes.PointGeometry: 0, QgsWkbTypes.LineGeometry: 3,
-                QgsWkbTypes.PolygonGeometry: 7}
+                QgsWkbTypes.PolygonGeometry: 7, QgsWkbTypes.NullGeometry: -1}
 RASTER_RANK = 9
 
 # QGIS does not own post-processor objects: keep the recent ones alive.
@@ -49,7 +49,7 @@ _KEEP = []
 
 
 def rank_of(layer, style=None):
-    """The rank of a result layer: by its style key, else by geometry (None: a table)."""
+    """The rank of a result layer: by its style key, else by geometry (tables -1: on top, not drawn)."""
     if style in RANKS:
         return RANKS[style]
     if layer.type() == QgsMapLayerType.RasterLayer:

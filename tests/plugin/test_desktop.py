@@ -5,6 +5,8 @@ as the algorithm dialog: QGIS 3.22's ``handleAlgorithmResults``).  The real
 desktop window is tested in ``test_desktop_gui.py``.
 """
 
+import math
+
 import pytest
 from qgis.core import (
     QgsCategorizedSymbolRenderer,
@@ -16,7 +18,7 @@ from qgis.core import (
     QgsVectorLayer,
 )
 
-from conftest import CRS, ORIGIN
+from conftest import CRS, ORIGIN, PIXEL
 from test_route import _free_pixel, _map
 
 import processing
@@ -151,3 +153,89 @@ def test_reading_a_small_layer_reports_its_real_count(plugin):
     gdf = adapter.vector_layer_to_gdf(layer, feedback=fb, what="EVENTS")
     assert len(gdf) == 35
     assert fb.texts[-1] == "read EVENTS: 35 features"
+
+
+def test_parameter_labels_are_short(plugin):
+    """Every label and choice fits the dialog; the details are in the help panel."""
+    from qgis.core import QgsApplication
+
+    algs = QgsApplication.processingRegistry().providerById("indoortopo").algorithms()
+    assert len(algs) >= 15
+    long_ = []
+    for alg in algs:
+        for d in alg.parameterDefinitions():
+            if len(d.description()) > MAX_LABEL:
+                long_.append((alg.name(), d.name(), d.description()))
+            if isinstance(d, QgsProcessingParameterEnum):
+                long_ += [(alg.name(), d.name(), o) for o in d.options() if len(o) > MAX_OPTION]
+        assert alg.shortHelpString().strip(), alg.name()
+    assert long_ == []
+
+
+def test_point_picked_on_a_canvas_in_another_crs_arrives_in_the_plans_crs(plugin, office_tif,
+                                                                           office, tmp_path):
+    """The Start parameter's map tool, clicked on a canvas in WGS 84, gives the route's start
+    in the plan's CRS (EPSG:25832): the dialog's value carries the canvas CRS and the
+    algorithm transforms it."""
+    from qgis.core import (QgsApplication, QgsCoordinateReferenceSystem, QgsCoordinateTransform,
+                           QgsPointXY, QgsProcessingContext, QgsRectangle)
+    from qgis.gui import QgsGui, QgsMapCanvas, QgsProcessingGui, QgsProcessingParameterWidgetContext
+    from qgis.PyQt.QtCore import QPoint, Qt
+    from qgis.PyQt.QtTest import QTest
+    from qgis.PyQt.QtWidgets import QLineEdit, QToolButton
+
+    wgs = QgsCoordinateReferenceSystem("EPSG:4326")
+    to_wgs = QgsCoordinateTransform(QgsCoordinateReferenceSystem(CRS), wgs, QgsProject.instance())
+    a = _map(*_free_pixel(office, (150, 200)))
+    b = _map(*_free_pixel(office, (270, 370)))
+    centre = to_wgs.transform(QgsPointXY(*a))
+    canvas = QgsMapCanvas()
+    canvas.resize(400, 300)
+    canvas.setDestinationCrs(wgs)
+    canvas.show()
+    canvas.setExtent(QgsRectangle(centre.x() - 1e-4, centre.y() - 1e-4,
+                                  centre.x() + 1e-4, centre.y() + 1e-4))
+    canvas.refresh()
+    QgsApplication.processEvents()
+
+    alg = QgsApplication.processingRegistry().createAlgorithmById("indoortopo:route")
+    wrapper = QgsGui.processingGuiRegistry().createParameterWidgetWrapper(
+        alg.parameterDefinition("START"), QgsProcessingGui.Standard)
+    widget_context = QgsProcessingParameterWidgetContext()
+    widget_context.setMapCanvas(canvas)
+    wrapper.setWidgetContext(widget_context)
+    panel = wrapper.createWrappedWidget(QgsProcessingContext())
+    try:
+        panel.show()
+        panel.findChild(QToolButton).click()  # "Pick from map"
+        assert canvas.mapTool() is not None
+        click = QPoint(240, 110)
+        picked = canvas.getCoordinateTransform().toMapCoordinates(click.x(), click.y())
+        QTest.mouseClick(canvas.viewport(), Qt.LeftButton, Qt.NoModifier, click)
+        QgsApplication.processEvents()
+        text = panel.findChild(QLineEdit).text()
+        value = wrapper.parameterValue()
+    finally:
+        if canvas.mapTool() is not None:
+            canvas.unsetMapTool(canvas.mapTool())
+        panel.close()
+        panel.deleteLater()
+        canvas.close()
+        canvas.deleteLater()
+        QgsApplication.processEvents()
+    assert text.endswith(" [EPSG:4326]"), text
+    x, y = (float(v) for v in text[:-len(" [EPSG:4326]")].split(","))
+    assert (x, y) == (pytest.approx(picked.x(), abs=1e-6), pytest.approx(picked.y(), abs=1e-6))
+
+    res = processing.run("indoortopo:route", {
+        "INPUT": str(office_tif), "START": value, "GOAL": _point(b),
+        "ROUTE": "TEMPORARY_OUTPUT", "SEGMENTS": "TEMPORARY_OUTPUT", "PROFILE": "TEMPORARY_OUTPUT"})
+    feat = next(res["ROUTE"].getFeatures())
+    back = QgsCoordinateTransform.ReverseTransform
+    shown = to_wgs.transform(QgsPointXY(x, y), back)  # the value the dialog passes
+    clicked = to_wgs.transform(picked, back)
+    assert abs(clicked.x() - a[0]) < 10 and abs(clicked.y() - a[1]) < 10  # in the plan, metres
+    assert (feat["start_x"], feat["start_y"]) == (pytest.approx(shown.x(), abs=1e-3),
+                                                 pytest.approx(shown.y(), abs=1e-3))
+    # within a pixel (5 cm) of the clicked spot: the text keeps enough decimals
+    assert math.hypot(feat["start_x"] - clicked.x(), feat["start_y"] - clicked.y()) < PIXEL

@@ -32,17 +32,17 @@ class AlternativesAlgorithm(RouteInputs):
     #: enum index -> toolkit name
     METHODS = ("penalty-topology", "penalty", "plateau-height", "plateau")
     METHOD_NAMES = (
-        "Topology-aware penalty: avoid whole corridors and rooms already used",
+        "Topology-aware penalty (avoid used rooms)",
         "Penalty: avoid the pixels already used",
-        "Height-scaled plateau: shared subpaths of two trees on the height weighting",
-        "Plateau: shared subpaths of two trees on the plain weighting",
+        "Height-scaled plateau (height weighting)",
+        "Plateau (plain weighting)",
     )
     DISTINCTS = ("rooms", "components", "sequence", "jaccard")
     DISTINCT_NAMES = (
         "Different set of rooms",
         "Different set of threshold components (layer tau)",
-        "Different sequence of threshold components (layer tau)",
-        "Jaccard similarity of component sets at most the threshold",
+        "Different sequence of components (layer tau)",
+        "Jaccard similarity at most the threshold",
     )
     NAME = "alternatives"
     DISPLAY_NAME = "Alternative routes"
@@ -74,7 +74,7 @@ class AlternativesAlgorithm(RouteInputs):
             self.METHOD, "Method", options=list(self.METHOD_NAMES), defaultValue=0))
         self.addParameter(QgsProcessingParameterEnum(
             self.DISTINCT, "Different by", options=list(self.DISTINCT_NAMES), defaultValue=0))
-        self.addParameter(number(self.TAU, "Component layer tau (default: from the plan's doors)",
+        self.addParameter(number(self.TAU, "Component layer tau (default: from the doors)",
                                  number.Integer, None, optional=True, minValue=0))
         self.addParameter(number(self.JACCARD, "Jaccard threshold", number.Double, 0.5,
                                  minValue=0.0, maxValue=1.0))
@@ -85,7 +85,7 @@ class AlternativesAlgorithm(RouteInputs):
         self.addParameter(number(self.MIN_LOCAL_OPT, "Min local optimality (empty = no filter)",
                                  number.Double, None, optional=True, minValue=0.0, maxValue=1.0))
         self.addParameter(QgsProcessingParameterBoolean(
-            self.CORNER_CUTTING, "Allow corner cutting (diagonal steps past a blocked corner)",
+            self.CORNER_CUTTING, "Allow corner cutting (diagonals past corners)",
             False))
         self.addParameter(number(self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 pixels)",
                                  number.Double, None, optional=True, minValue=0.0))

@@ -118,12 +118,12 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
             self.BAND, "Band (default: automatic - grey, RGB or RGBA)", None, self.INPUT,
             optional=True))
         self.addParameter(QgsProcessingParameterNumber(
-            self.FREE_THRESHOLD, "Free threshold (grey >= it is walkable; default: automatic)",
+            self.FREE_THRESHOLD, "Free threshold (grey >= it is walkable)",
             QgsProcessingParameterNumber.Double, None, optional=True))
         self.addParameter(QgsProcessingParameterBoolean(
             self.INVERT, "Invert (dark = walkable)", False))
         self.addParameter(QgsProcessingParameterNumber(
-            self.PIXEL_SIZE, "Pixel size in map units (only for rasters without georeferencing)",
+            self.PIXEL_SIZE, "Pixel size in map units (ungeoreferenced rasters)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
         self.initOutputs()
 
@@ -196,7 +196,7 @@ class RouteInputs(IndoorTopoAlgorithm):
     #: WEIGHTING enum index -> indoortopo.routing weighting
     WEIGHTINGS = ("height", "plain")
     WEIGHTING_NAMES = (
-        "Height: keep to the middle of rooms and doors (cost w / (h_i + h_j))",
+        "Height: keep to the middle of rooms and doors",
         "Plain: geometrically shortest (8 directions)",
     )
 

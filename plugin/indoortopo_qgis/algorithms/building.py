@@ -63,10 +63,10 @@ class BuildingAlgorithm(IndoorTopoBase):
             self.BUILDING, "Building file (YAML or JSON)", optional=True,
             fileFilter="Building files (*.yaml *.yml *.json)"))
         self.addParameter(QgsProcessingParameterMultipleLayers(
-            self.FLOORS, "Floor rasters, in level order (instead of a building file)",
+            self.FLOORS, "Floor rasters in level order (or a building file)",
             QgsProcessing.TypeRaster, optional=True))
         self.addParameter(QgsProcessingParameterString(
-            self.FLOOR_IDS, "Floor ids for the floor rasters, comma-separated (default: layer names)",
+            self.FLOOR_IDS, "Floor ids, comma-separated (default: layer names)",
             optional=True))
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.CONNECTORS, "Connector layer (stairs, elevators, ramps)",
@@ -246,7 +246,7 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
     #: (they also vary the floor legs), then "connectors" (vary only the connectors).
     METHODS = AlternativesAlgorithm.METHODS + ("connectors",)
     METHOD_NAMES = AlternativesAlgorithm.METHOD_NAMES + (
-        "Connectors only: other stairs, elevators or ramps, each floor leg the shortest",)
+        "Connectors only (each floor leg the shortest)",)
 
     NAME = "building_route"
     DISPLAY_NAME = "Building route"
@@ -304,17 +304,17 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
             self.ALTERNATIVES, "Alternative routes (1 = the shortest route only)", number.Integer,
             1, minValue=1))
         self.addParameter(QgsProcessingParameterEnum(
-            self.METHOD, "Alternatives method: how floor legs vary (connectors always do)",
+            self.METHOD, "Alternatives method (how floor legs vary)",
             options=list(self.METHOD_NAMES), defaultValue=0))
         self.addParameter(number(self.MAX_STRETCH, "Max stretch of a varied floor leg (0 = no limit)",
                                  number.Double, 1.25, minValue=0.0))
         self.addParameter(number(self.MAX_SHARING, "Max sharing of a floor leg with a kept route",
                                  number.Double, 0.8, minValue=0.0, maxValue=1.0))
         self.addParameter(number(self.MAX_COST_RATIO,
-                                 "Max cost ratio to the shortest route (empty = no limit)",
+                                 "Max cost ratio to the shortest (empty: no limit)",
                                  number.Double, None, optional=True, minValue=1.0))
         self.addParameter(number(
-            self.MAX_INSTRUCTIONS, "Maximum instructions (walking steps of the guidance text)",
+            self.MAX_INSTRUCTIONS, "Maximum instructions (walking steps)",
             number.Integer, 5, minValue=1))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROUTE, "Route (one line per floor leg)", QgsProcessing.TypeVectorLine))
@@ -510,15 +510,15 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
             self.FLOOR_FIELD, "Floor field of the events (floor id of each event)", "floor",
             self.EVENTS, QgsProcessingParameterField.Any, optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.EVENT_WEIGHT, "Event weight field (each event counts with this value)", None,
+            self.EVENT_WEIGHT, "Event weight field (each event counts this much)", None,
             self.EVENTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterString(
-            self.FIELD, "Room field to analyse instead of events (e.g. area)", optional=True))
+            self.FIELD, "Room field to analyse instead (e.g. area)", optional=True))
         self.addParameter(QgsProcessingParameterBoolean(
-            self.VERTICAL, "Vertical adjacency (rooms joined by a connector are neighbours)", True))
+            self.VERTICAL, "Vertical adjacency (rooms joined by connectors)", True))
         self.addParameter(QgsProcessingParameterEnum(
             self.WEIGHTS, "Weights (neighbouring rooms)", options=[
-                "doors: rooms joined through a door (and by a connector)",
+                "doors: rooms joined by a door or a connector",
                 "walls: rooms at most Distance apart (one floor)",
                 "knn: the K nearest rooms (one floor)"], defaultValue=0))
         self.addParameter(QgsProcessingParameterNumber(

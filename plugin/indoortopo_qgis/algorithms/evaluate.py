@@ -53,9 +53,9 @@ class EvaluateAlgorithm(IndoorTopoBase):
     #: GT_FORMAT enum index -> indoortopo.evaluate.read_truth(fmt=...)
     FORMATS = ("lines", "labels", "colour")
     FORMAT_NAMES = (
-        "Lines: rooms white, borders drawn dark (IPA data set)",
+        "Lines: white rooms, dark borders (IPA data set)",
         "Labels: one-band integer raster, 0 = not a room",
-        "Colours: one colour per room (RGB, RGBA or palette)",
+        "Colours: one colour per room (RGB(A), palette)",
     )
 
     NAME = "evaluate"

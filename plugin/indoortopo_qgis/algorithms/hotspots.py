@@ -94,8 +94,8 @@ class StatsAlgorithm(IndoorTopoBase):
     #: WEIGHTS enum index -> indoortopo.stats weights method.
     WEIGHT_METHODS = ("doors", "walls", "knn")
     WEIGHT_NAMES = (
-        "doors: rooms joined through a door (needs the room adjacency)",
-        "walls: rooms at most Distance apart (sharing a wall)",
+        "doors: rooms joined through a door",
+        "walls: rooms at most Distance apart",
         "knn: the K nearest rooms (centroids)",
     )
     MIN_PERMUTATIONS = 1
@@ -104,13 +104,13 @@ class StatsAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.ROOMS, "Rooms (polygons)", [QgsProcessing.TypeVectorPolygon]))
         self.addParameter(QgsProcessingParameterField(
-            self.ID_FIELD, "Room id field (default: room_id, else rows numbered 1..n)", None,
+            self.ID_FIELD, "Room id field (default: room_id)", None,
             self.ROOMS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.EVENTS, "Events (points, any CRS) to count per room",
             [QgsProcessing.TypeVectorPoint], optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.EVENT_WEIGHT, "Event weight field (each event counts with this value)", None,
+            self.EVENT_WEIGHT, "Event weight field (each event counts this much)", None,
             self.EVENTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterField(
             self.FIELD, "Room field to analyse instead of events", None, self.ROOMS,
@@ -126,10 +126,10 @@ class StatsAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterNumber(
             self.K, "K for knn weights", QgsProcessingParameterNumber.Integer, 4, minValue=1))
         self.addParameter(QgsProcessingParameterFeatureSource(
-            self.ADJACENCY, "Room adjacency (lines with room_a, room_b) for doors weights",
+            self.ADJACENCY, "Room adjacency (for doors weights)",
             [QgsProcessing.TypeVectorLine], optional=True))
         self.addParameter(QgsProcessingParameterBoolean(
-            self.BINARY, "Binary weights for LISA, Moran and Geary (default: row-standardised)",
+            self.BINARY, "Binary weights for LISA, Moran and Geary",
             False))
         self.addParameter(QgsProcessingParameterNumber(
             self.PERMUTATIONS, "Permutations", QgsProcessingParameterNumber.Integer, 999,
@@ -309,9 +309,9 @@ class HotspotsAlgorithm(StatsAlgorithm):
 
     def initOutputs(self):  # noqa: N802
         self.addParameter(QgsProcessingParameterBoolean(
-            self.FDR, "False Discovery Rate correction (Benjamini-Hochberg)", False))
+            self.FDR, "FDR correction (Benjamini-Hochberg)", False))
         self.addParameter(QgsProcessingParameterNumber(
-            self.GRID, "Grid cell for a comparison on a regular grid (map units; needs events)",
+            self.GRID, "Grid cell for a grid comparison (map units)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-9))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, "Room hotspots", QgsProcessing.TypeVectorPolygon))

@@ -140,7 +140,10 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
         "<p>Outputs: the <b>model</b> (.joblib, for <i>Predict rooms</i>), an optional HTML "
         "<b>report</b> (scores, confusion matrix, per-room accuracy map, baselines: grid cells "
         "as classes and nearest-fingerprint positions), and the fingerprints with their "
-        "cross-validated room (cv_room, cv_prob, correct, door_err).</p>" + _FP_HELP
+        "cross-validated room (cv_room, cv_prob, correct, door_err).</p>"
+        "<p><b>Room adjacency</b>: lines with room_a, room_b (door_err counts doors between the "
+        "true and the predicted room); by default the adjacency layer beside the rooms in their "
+        "GeoPackage.</p>" + _FP_HELP
     )
 
     def group(self):
@@ -153,8 +156,8 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterVectorLayer(
             self.ROOMS, "Rooms (polygons, e.g. from Rooms and doors)", [QgsProcessing.TypeVectorPolygon]))
         self.addParameter(QgsProcessingParameterVectorLayer(
-            self.ADJACENCY, "Room adjacency (lines with room_a, room_b; default: the adjacency "
-            "layer of the rooms' GeoPackage)", [QgsProcessing.TypeVectorLine], optional=True))
+            self.ADJACENCY, "Room adjacency (default: from the rooms' file)",
+            [QgsProcessing.TypeVectorLine], optional=True))
         self.addParameter(QgsProcessingParameterString(
             self.ROOM_ID, "Room id field", "room_id"))
         self.addParameter(QgsProcessingParameterVectorLayer(
@@ -164,7 +167,7 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterNumber(
             self.MISSING, "Not-heard value", QgsProcessingParameterNumber.Double, 100.0))
         self.addParameter(QgsProcessingParameterString(
-            self.TRACK_FIELD, "Survey track field (groups for cross-validation by track)", "track",
+            self.TRACK_FIELD, "Survey track field (cross-validation groups)", "track",
             optional=True))
         self.addParameter(QgsProcessingParameterEnum(
             self.CLASSIFIER, "Classifier", options=list(self.CLASSIFIER_NAMES), defaultValue=0))

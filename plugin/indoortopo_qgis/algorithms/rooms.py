@@ -37,6 +37,8 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "room_b, width (map units), clearance. <b>Adjacency</b>: the room graph, one line per "
         "door from room A through the door to room B. <b>Labels</b> (optional): a GeoTIFF "
         "with the room id of every walkable pixel (0 = blocked).</p>"
+        "<p><b>Room method</b>: <i>merge</i> (default) joins kernels that are not rooms of "
+        "their own; <i>paper</i> gives one room per kernel, as published.</p>"
         "<p><b>Cut wide openings</b> (on by default): also turn openings as wide as the room "
         "behind them (open cubicles, rooms open along one side, doors as wide as the corridor) "
         "into doors, from wall end to wall end. Applies to the merge method on a plan in metres "
@@ -53,14 +55,13 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
 
     def initOutputs(self):  # noqa: N802
         self.addParameter(QgsProcessingParameterEnum(
-            self.METHOD, "Room method (merge: joins kernels that are not rooms of their own; "
-            "paper: one room per kernel, as published)", options=list(self.METHODS),
+            self.METHOD, "Room method", options=list(self.METHODS),
             defaultValue=0))
         self.addParameter(QgsProcessingParameterBoolean(
-            self.OPENINGS, "Cut wide openings between wall ends into doors (merge method, plan in metres)",
+            self.OPENINGS, "Cut wide openings into doors",
             defaultValue=True))
         self.addParameter(QgsProcessingParameterBoolean(
-            self.FURNITURE, "Draw rooms over their furniture (merge method, plan in metres)",
+            self.FURNITURE, "Draw rooms over their furniture",
             defaultValue=True))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))

@@ -43,13 +43,13 @@ class RouteAlgorithm(RouteInputs):
     def initOutputs(self):  # noqa: N802
         self.addRouteInputs()
         self.addParameter(QgsProcessingParameterBoolean(
-            self.CORNER_CUTTING, "Allow corner cutting (diagonal steps past a blocked corner)",
+            self.CORNER_CUTTING, "Allow corner cutting (diagonals past corners)",
             False))
         self.addParameter(QgsProcessingParameterNumber(
             self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 pixels)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=0.0))
         self.addParameter(QgsProcessingParameterNumber(
-            self.THETA, "Bottleneck threshold theta (layers; default from the plan's doors)",
+            self.THETA, "Bottleneck threshold theta (layers)",
             QgsProcessingParameterNumber.Integer, None, optional=True, minValue=0))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROUTE, "Route", QgsProcessing.TypeVectorLine))
