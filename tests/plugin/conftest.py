@@ -12,6 +12,8 @@ import pytest
 from affine import Affine
 
 ROOT = Path(__file__).resolve().parents[2]
+#: Run inside the QGIS desktop by test_desktop_gui.py (needs ``iface``), not a test module.
+collect_ignore = ["desktop_script.py"]
 for extra in (ROOT / "plugin", Path("/usr/share/qgis/python/plugins")):
     if extra.is_dir() and str(extra) not in sys.path:
         sys.path.insert(0, str(extra))
