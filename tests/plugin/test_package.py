@@ -75,8 +75,9 @@ def _qgis_process(args, config, timeout=900):
 
 @pytest.mark.slow
 def test_installed_zip_runs_in_qgis_process(plugin_zip, tmp_path, office_tif, expected):
-    if not os.access(QGIS_PROCESS, os.X_OK):
-        pytest.skip(f"{QGIS_PROCESS} not found")
+    # QGIS is what this suite tests: its qgis_process missing is a broken setup, not a skip
+    assert os.access(QGIS_PROCESS, os.X_OK), \
+        f"{QGIS_PROCESS} not found: install QGIS with 'bash scripts/setup-debian.sh'"
     config = tmp_path / "qgis-config"
     plugins = config / "profiles" / "default" / "python" / "plugins"
     plugins.mkdir(parents=True)
@@ -109,3 +110,6 @@ def test_installed_zip_runs_in_qgis_process(plugin_zip, tmp_path, office_tif, ex
     bad = _qgis_process(["run", "indoortopo:rooms", "--", f"INPUT={tmp_path / 'missing.tif'}",
                          f"ROOMS={tmp_path / 'x.gpkg'}"], config)
     assert bad.returncode != 0
+    said = bad.stdout + bad.stderr
+    assert "INPUT" in said and "missing.tif" in said, said[-3000:]
+    assert not (tmp_path / "x.gpkg").exists()

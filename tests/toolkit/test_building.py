@@ -1,5 +1,6 @@
 """Multi-floor buildings: file format, validation, vertical adjacency, routes across floors, CLI."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -359,7 +360,6 @@ def test_connectors_from_a_geopackage_and_inline(tmp_path):
 def test_building_hotspots_use_vertical_adjacency_and_floor_of_events():
     import geopandas as gpd
     from indoortopo.building import building_hotspots, building_room_graph, floor_summary
-    pytest.importorskip("esda")
     res = building_rooms(two_floors())
     rooms, adj = building_room_graph(res)
     lab = res.floors["F0"].rooms.labels
@@ -394,7 +394,6 @@ def test_building_hotspots_use_vertical_adjacency_and_floor_of_events():
 
 def test_cli_building_hotspots(tmp_path, capsys):
     import geopandas as gpd
-    pytest.importorskip("esda")
     path = write_building(tmp_path)
     pts = [Point(xy(*ROOM_A))] * 3 + [Point(xy(*ROOM_B))]
     gpd.GeoDataFrame({"floor": ["F1", "F1", "F1", "F0"]}, geometry=pts, crs="EPSG:25832").to_file(
@@ -443,7 +442,7 @@ def test_guidance_across_two_floors_names_the_connector(n):
     for a, z in zip(g.instructions, g.instructions[1:]):
         assert z.dist_from == pytest.approx(a.dist_to)
     assert all(isinstance(i, BuildingInstruction) and isinstance(i, Instruction) for i in g.instructions)
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError, match="cannot assign to field 'text'"):
         c.text = "x"  # frozen
 
 

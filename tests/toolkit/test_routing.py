@@ -8,6 +8,7 @@ import pytest
 from affine import Affine
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -41,22 +42,27 @@ def box(rows, cols):
 # --------------------------------------------------------------------------- reference graph
 
 
-def reference_graph(free, height, step_length, weighting, corner_cutting, blend=0.5):
-    """An independent CSR graph of the same weights (one python loop per pixel)."""
+def reference_graph(free, height, pixel, weighting, corner_cutting, blend=0.5):
+    """An independent CSR graph of the same weights (one python loop per pixel).
+
+    ``pixel`` = (width, height) of a pixel in map units: a step is ``width`` across,
+    ``height`` up or down, and ``hypot(width, height)`` diagonally (1 and sqrt(2) for
+    square unit pixels) -- derived here, not read from the router.
+    """
     rows, cols = free.shape
     index = -np.ones(free.shape, dtype=np.int64)
     index[free] = np.arange(int(free.sum()))
     steps = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
     i_, j_, w_ = [], [], []
     for r, c in zip(*np.nonzero(free)):
-        for k, (dr, dc) in enumerate(steps):
+        for dr, dc in steps:
             rr, cc = r + dr, c + dc
             if not (0 <= rr < rows and 0 <= cc < cols and free[rr, cc]):
                 continue
             if dr and dc and not corner_cutting and not (free[r + dr, c] and free[r, c + dc]):
                 continue
             s = height[r, c] + height[rr, cc]
-            w = step_length[k]
+            w = math.hypot(dc * pixel[0], dr * pixel[1])
             if weighting == "height":
                 w = w / s
             elif weighting == "blend":
@@ -172,6 +178,28 @@ def test_reuse_gives_the_same_routes_as_fresh_routers():
         np.testing.assert_array_equal(got.pixels, fresh.pixels)
 
 
+@pytest.mark.parametrize("transform, pixel", [
+    (Affine.identity(), (1.0, 1.0)),
+    (Affine(0.5, 0.0, 10.0, 0.0, -0.3, 20.0), (0.5, 0.3)),  # non-square pixels, y up
+])
+def test_step_lengths_of_square_and_non_square_pixels(transform, pixel):
+    """Plain costs of straight and diagonal runs in an open box: 1 and sqrt(2) per step for
+    unit pixels, width / height / hypot(width, height) otherwise."""
+    router = Router(box(6, 6), transform=transform, weighting="plain")
+
+    def cost(a, b):
+        t = transform
+        return router.route((t.c + (a[1] + 0.5) * t.a, t.f + (a[0] + 0.5) * t.e),
+                            (t.c + (b[1] + 0.5) * t.a, t.f + (b[0] + 0.5) * t.e)).cost
+
+    w, h = pixel
+    assert cost((1, 1), (1, 6)) == pytest.approx(5 * w, rel=1e-12)
+    assert cost((1, 1), (6, 1)) == pytest.approx(5 * h, rel=1e-12)
+    assert cost((1, 1), (4, 4)) == pytest.approx(3 * math.hypot(w, h), rel=1e-12)
+    if pixel == (1.0, 1.0):
+        assert cost((1, 1), (4, 4)) == pytest.approx(3 * SQ2, rel=1e-12)
+
+
 # --------------------------------------------------------------------------- scipy cross-check
 
 
@@ -184,7 +212,7 @@ def test_costs_equal_edge_sums_and_scipy_on_random_plans(weighting, corner_cutti
     t = Affine(0.5, 0.0, 10.0, 0.0, -0.3, 20.0)  # non-square pixels, y up
     pyr = contraction_pyramid(free)
     router = Router(pyr, transform=t, weighting=weighting, corner_cutting=corner_cutting)
-    graph, index = reference_graph(free, pyr.height, router.step_length, weighting, corner_cutting)
+    graph, index = reference_graph(free, pyr.height, (0.5, 0.3), weighting, corner_cutting)
     rr, cc = np.nonzero(free)
     parts = router._parts
     checked = 0
@@ -208,23 +236,33 @@ def test_costs_equal_edge_sums_and_scipy_on_random_plans(weighting, corner_cutti
 
 @st.composite
 def plans(draw):
+    """A random plan, a corner-cutting choice and two distinct pixels that are connected.
+
+    Valid by construction (every example reaches the assertions): a whole row is made
+    walkable and both ends are drawn from its connected part, found with scipy
+    (8-connected with corner cutting, 4-connected without -- a diagonal step without
+    corner cutting needs both sides free, so it never joins two 4-components).
+    """
     rows = draw(st.integers(3, 14))
     cols = draw(st.integers(3, 14))
     bits = draw(st.lists(st.booleans(), min_size=rows * cols, max_size=rows * cols))
     free = np.array(bits, dtype=bool).reshape(rows, cols)
-    free[draw(st.integers(0, rows - 1)), :] = True  # at least one connected row
-    a = (draw(st.integers(0, rows - 1)), draw(st.integers(0, cols - 1)))
-    b = (draw(st.integers(0, rows - 1)), draw(st.integers(0, cols - 1)))
-    return free, a, b
+    row = draw(st.integers(0, rows - 1))
+    free[row, :] = True  # at least one connected row
+    corner_cutting = draw(st.booleans())
+    labels, _ = ndimage.label(free, np.ones((3, 3)) if corner_cutting else None)
+    rr, cc = np.nonzero(labels == labels[row, 0])
+    i = draw(st.integers(0, rr.size - 1))
+    j = draw(st.integers(0, rr.size - 2))
+    j += j >= i
+    return free, (int(rr[i]), int(cc[i])), (int(rr[j]), int(cc[j])), corner_cutting
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(plans(), st.booleans(), st.sampled_from(["height", "plain"]))
-def test_route_never_enters_walls_or_cuts_corners(case, corner_cutting, weighting):
-    free, a, b = case
+@given(plans(), st.sampled_from(["height", "plain"]))
+def test_route_never_enters_walls_or_cuts_corners(case, weighting):
+    free, a, b, corner_cutting = case
     router = Router(free, weighting=weighting, corner_cutting=corner_cutting)
-    if not (free[a] and free[b]) or a == b or router._parts[a] != router._parts[b]:
-        return
     route = router.route(centre(a), centre(b))
     p = route.pixels
     assert p[0].tolist() == list(a) and p[-1].tolist() == list(b)

@@ -69,6 +69,13 @@ class IndoorTopoBase(QgsProcessingAlgorithm):
 
         return adapter.check_outputs(self, parameters, context)
 
+    def postProcessAlgorithm(self, context, feedback):  # noqa: N802
+        """Outputs loaded without a style of their own are still placed by rank in the layer tree."""
+        from .. import layer_order
+
+        layer_order.attach_all(context)
+        return {}
+
     @staticmethod
     def _optional(parameters, key):
         """The parameter's value, or None when it is missing or left empty ("" or [])."""
@@ -120,12 +127,12 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
             self.BAND, "Band (default: automatic - grey, RGB or RGBA)", None, self.INPUT,
             optional=True))
         self.addParameter(QgsProcessingParameterNumber(
-            self.FREE_THRESHOLD, "Free threshold (grey >= it is walkable; default: automatic)",
+            self.FREE_THRESHOLD, "Free threshold (grey >= it is walkable)",
             QgsProcessingParameterNumber.Double, None, optional=True))
         self.addParameter(QgsProcessingParameterBoolean(
             self.INVERT, "Invert (dark = walkable)", False))
         self.addParameter(QgsProcessingParameterNumber(
-            self.PIXEL_SIZE, "Pixel size in map units (only for rasters without georeferencing)",
+            self.PIXEL_SIZE, "Pixel size in map units (ungeoreferenced rasters)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
         self.initOutputs()
 
@@ -198,7 +205,7 @@ class RouteInputs(IndoorTopoAlgorithm):
     #: WEIGHTING enum index -> indoortopo.routing weighting
     WEIGHTINGS = ("height", "plain")
     WEIGHTING_NAMES = (
-        "Height: keep to the middle of rooms and doors (cost w / (h_i + h_j))",
+        "Height: keep to the middle of rooms and doors",
         "Plain: geometrically shortest (8 directions)",
     )
 
