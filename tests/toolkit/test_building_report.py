@@ -191,8 +191,8 @@ def test_numbers_in_the_tables_are_the_results(result, brooms, tmp_path):
     assert moran["statistic"] == "Moran's I"
     assert _num(moran["value"]) == pytest.approx(result.global_stats.moran_i, abs=5e-4)
     assert _num(moran["z"]) == pytest.approx(result.global_stats.moran_z, abs=5e-4)
-    assert _num(moran["pseudo p (permutations)"]) == pytest.approx(result.global_stats.moran_p_sim,
-                                                                   abs=5e-4)
+    assert _num(moran["p (permutations, two-sided)"]) == pytest.approx(
+        min(1.0, 2 * result.global_stats.moran_p_sim), abs=5e-4)
     weights = {r[0]: r[1] for r in _table_with(body, "weights")[1:]}
     pairs = report.neighbour_pairs(result)
     assert int(weights["neighbour pairs"]) == len(pairs)

@@ -264,8 +264,18 @@ def test_fdr_cutoff_by_hand_and_resolution_warning(layers):
     # m = 3: 0.04 misses 0.05 * 2/3 (bin 2) but passes 0.10 * 2/3 (bin 1)
     assert stats.gi_bins([2, 2, 2], [0.001, 0.04, 0.2], fdr=True).tolist() == [3, 1, 0]
     assert stats.gi_bins([2, 2, 2], [0.001, 0.04, 0.2]).tolist() == [3, 2, 0]
-    with pytest.warns(stats.StatsWarning, match="use at least 1439 permutations"):
-        stats.local_gi(np.arange(N * N, dtype=float), stats.room_weights(layers), fdr=True)
+    y, w = np.arange(N * N, dtype=float), stats.room_weights(layers)
+    # 36 rooms: 2 / (P + 1) <= 0.05 / 36 needs P >= 1439; the 99 % class P >= 7199
+    assert stats.permutations_needed(36, 0.05) == 1439
+    with pytest.raises(ArgumentError, match="use at least 1439 permutations"):
+        stats.local_gi(y, w, fdr=True, p_values="permutation", permutations=999)
+    with pytest.warns(stats.StatsWarning, match="99 % level.*at least 7199 permutations"):
+        stats.local_gi(y, w, fdr=True, p_values="permutation", permutations=1439)
+    assert stats.local_gi(y, w, fdr=True, p_values="permutation").permutations == 7999
+    assert stats.local_gi(y, w, fdr=True).permutations == 999  # normal p-values: no need
+    with pytest.warns(stats.StatsWarning, match="LISA.*at least 1439 permutations"):
+        stats.local_moran(y, w, fdr=True, permutations=999)
+    assert stats.local_moran(y, w, fdr=True).permutations == 1999
 
 
 # ------------------------------------------------------------------ correctness on plans
@@ -297,9 +307,22 @@ def test_uniform_events_nothing_significant_after_fdr(layers, seed):
                                      zip(rng.uniform(x0, x1, 1500), rng.uniform(y0, y1, 1500))],
                            crs=CRS)
     with pytest.warns(stats.StatsWarning, match="outside every room"):
-        res = stats.hotspots(layers, pts, permutations=1999, seed=seed, fdr=True)
+        res = stats.hotspots(layers, pts, seed=seed, fdr=True, p_values="permutation")
+    assert res.parameters["permutations"] == 7999  # enough for the 99 % class of 36 rooms
     assert (np.abs(res.gi.bin) < 2).all()
     assert not res.lisa.significant.any()
+
+
+def test_normal_p_values_with_fdr_keep_their_false_discovery_rate(layers):
+    """Under no pattern (multinomial counts) BH at 5 % flags any room in about 5 % of floors."""
+    w = stats.room_weights(layers)
+    rng = np.random.default_rng(11)
+    trials = 400
+    flagged = sum(bool((np.abs(stats.local_gi(rng.multinomial(1300, np.full(N * N, 1 / (N * N))),
+                                              w, permutations=0, fdr=True).bin) >= 2).any())
+                  for _ in range(trials))
+    # binomial(400, 0.05): mean 20, sd 4.4; a p-value off by a factor of 2 would give ~40
+    assert flagged <= 33, flagged
 
 
 def test_checkerboard_moran_negative_and_significant(layers):

@@ -6,7 +6,7 @@ import warnings
 
 from .errors import ArgumentError
 
-__all__ = ["add_parser"]
+__all__ = ["add_parser", "add_significance_options"]
 
 _EPILOG = """\
 values:
@@ -21,6 +21,15 @@ weights:
   walls[:D] rooms whose polygons are at most D map units apart (default 0.5)
   knn:K     the K rooms with the nearest centroids
 
+significance:
+  gi_bin (-3..3) comes from the Gi* z-score and its normal p-value (gi_p =
+  gi_pnorm), with --fdr applied to those, as ArcGIS's Hot Spot Analysis does;
+  --p-values permutation uses the conditional-permutation p-value instead
+  (gi_p = 2 x gi_psim), which holds each room's own value fixed: a busy room
+  with one door to a quiet corridor is then never significant.  With --fdr
+  and permutation p-values the permutations are chosen so that a room can
+  pass (an explicit --permutations too small for that is refused).
+
 outputs:
   OUT.gpkg   layer 'hotspots': the rooms with value, gi_z, gi_p, gi_bin
              (-3..3), lisa_i, lisa_p, lisa_q, lisa_cl ... (and 'grid' with
@@ -32,6 +41,23 @@ example:
   indoortopo rooms floor2.tif -o floor2.gpkg
   indoortopo hotspots floor2.gpkg --events wifi_fixes.gpkg --fdr \\
       -o floor2_hot.gpkg --report floor2_hot.html --grid 2"""
+
+
+def add_significance_options(p):
+    """--p-values, --permutations, --seed, --fdr, --alpha (shared with 'building hotspots')."""
+    p.add_argument("--p-values", choices=("normal", "permutation"), default="normal",
+                   help="p-value behind gi_bin and the interpretation: 'normal' (the default, "
+                        "from the Gi* z-score, as ArcGIS's Gi_Bin) or 'permutation' "
+                        "(conditional permutations, two-sided); gi_psim and gi_pnorm are "
+                        "written either way")
+    p.add_argument("--permutations", type=int, default=None, metavar="N",
+                   help="permutations for the pseudo p-values (default: 999, or with --fdr "
+                        "enough for the best room to pass the FDR threshold)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    p.add_argument("--fdr", action="store_true",
+                   help="False Discovery Rate correction (Benjamini-Hochberg)")
+    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
+                   help="significance level for LISA and the interpretation (default 0.05)")
 
 
 def add_parser(subparsers, reading_options):
@@ -54,12 +80,7 @@ def add_parser(subparsers, reading_options):
                    help="neighbours of a room (default: doors)")
     p.add_argument("--binary", action="store_true",
                    help="binary weights for LISA/Moran/Geary (default: row-standardised)")
-    p.add_argument("--permutations", type=int, default=999, metavar="N",
-                   help="permutations for the pseudo p-values (default 999)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    p.add_argument("--fdr", action="store_true", help="False Discovery Rate correction")
-    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
-                   help="significance level for LISA and the interpretation (default 0.05)")
+    add_significance_options(p)
     p.add_argument("--per-area", action="store_true", help="values per m2 of room area")
     p.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
     p.add_argument("--table", metavar="STATS.csv",
@@ -106,7 +127,7 @@ def run(args, progress):
             layers, events, field=args.field, weight=args.weight_field, per_area=args.per_area,
             weights=args.weights, transform="b" if args.binary else "r",
             permutations=args.permutations, seed=args.seed, fdr=args.fdr, alpha=args.alpha,
-            grid=args.grid, provenance=provenance, progress=lambda f, m: progress(0.1 + 0.7 * f, m))
+            p_values=args.p_values, grid=args.grid, provenance=provenance, progress=lambda f, m: progress(0.1 + 0.7 * f, m))
     for w in caught:
         if issubclass(w.category, stats.StatsWarning):
             print(f"indoortopo hotspots: warning: {w.message}", file=sys.stderr)

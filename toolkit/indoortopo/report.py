@@ -384,10 +384,15 @@ def _head(title):
 
 
 def _global_table(g):
+    def perm(p):
+        return min(1.0, 2.0 * p) if p == p else p
+    quoted = g.p_kind
     return _table(
-        [("Moran's I", g.moran_i, g.moran_ei, g.moran_z, g.moran_p_norm, g.moran_p_sim),
-         ("Geary's C", g.geary_c, g.geary_ec, g.geary_z, g.geary_p_norm, g.geary_p_sim)],
-        ["statistic", "value", "expected", "z", "p (normal, two-sided)", "pseudo p (permutations)"],
+        [("Moran's I", g.moran_i, g.moran_ei, g.moran_z, g.moran_p_norm, perm(g.moran_p_sim)),
+         ("Geary's C", g.geary_c, g.geary_ec, g.geary_z, g.geary_p_norm, perm(g.geary_p_sim))],
+        ["statistic", "value", "expected", "z",
+         "p (normal, two-sided)" + (" - quoted" if quoted == "normal" else ""),
+         "p (permutations, two-sided)" + (" - quoted" if quoted == "permutations" else "")],
         left=("statistic",))
 
 
@@ -409,8 +414,10 @@ def _method_rows(params):
         ("Gi*", "binary weights with the room itself included (star); z from esda"),
         ("permutations", params.get("permutations")),
         ("seed", params.get("seed")),
-        ("p-value for classes", "permutation, two-sided (2 x pseudo p)"
-         if params.get("inference") == "sim" else "normal approximation, two-sided"),
+        ("p-value for Gi_Bin and the interpretation",
+         "conditional permutations, two-sided (2 x pseudo p)"
+         if params.get("p_values") == "permutation"
+         else "normal, from the z-score, two-sided (as ArcGIS Gi_Bin)"),
         ("False Discovery Rate", "Benjamini-Hochberg" if params.get("fdr") else "no"),
         ("significance level (LISA, interpretation)", params.get("alpha")),
         ("grid comparison cell", params.get("grid")),

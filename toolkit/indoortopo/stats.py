@@ -30,11 +30,24 @@ Conventions
   1992/1995; the "star" statistic), whatever ``transform`` the weights carry:
   esda's analytical moments assume binary weights, and the permutation
   p-values do not depend on row standardisation.  ``z`` is esda's ``Zs``.
-* **p-values.** ``p_sim`` is esda's permutation pseudo p-value (one-sided, in
-  the direction of the observed value: ``(extreme + 1) / (permutations + 1)``);
-  ``p_norm`` is the analytical (normal) p-value, two-sided.  Classification
-  uses a two-sided ``p``: ``min(1, 2 * p_sim)`` (``inference="sim"``, the
-  default) or ``p_norm`` (``inference="norm"``).
+* **p-values.** ``p_norm`` is the analytical (normal) p-value of the z-score,
+  two-sided; ``p_sim`` is the conditional-permutation pseudo p-value (one-sided,
+  in the direction of the observed value: ``(extreme + 1) / (permutations +
+  1)``).  Gi_Bin and the global interpretation use a two-sided ``p`` chosen by
+  ``p_values``: ``"normal"`` (the default, as ArcGIS *Hot Spot Analysis* computes
+  Gi_Bin) or ``"permutation"`` (``min(1, 2 * p_sim)``).  LISA always uses the
+  permutation p-value (as ArcGIS *Cluster and Outlier Analysis* does).
+* **Permutations.** ``permutations=None`` (the default) takes 999, or with
+  ``fdr=True`` enough for the best-ranked room to pass the Benjamini-Hochberg
+  threshold (:func:`permutations_needed`); an explicit number too small for
+  that is refused with the number needed.
+* **Dead-end rooms.** The conditional permutation test of Gi* keeps the
+  room's own value fixed and shuffles only its neighbours, so it asks "are
+  the rooms around this one busy?".  A busy room with one door to a quiet
+  corridor gets ``p_sim`` about 0.5 (two-sided p = 1): its neighbourhood (the
+  corridor) is ordinary.  The normal p-value tests the room and its
+  neighbours together, so the same room is a hot spot when the two of them
+  hold far more than two average rooms.
 * **Gi_Bin** is ``+-3`` / ``+-2`` / ``+-1`` for hot/cold spots with
   ``p <= 0.01`` / ``0.05`` / ``0.10`` (99/95/90 % confidence), 0 otherwise;
   with ``fdr=True`` each level's threshold is the Benjamini-Hochberg cut-off at
@@ -94,6 +107,8 @@ __all__ = [
     "hotspots",
     "gi_bins",
     "fdr_cutoff",
+    "P_VALUES",
+    "permutations_needed",
     "write_hotspots",
     "read_room_layers",
     "read_events",
@@ -101,6 +116,15 @@ __all__ = [
 
 #: Kinds of spatial weights between rooms.
 WEIGHTS = ("doors", "walls", "knn")
+
+#: p-values behind Gi_Bin and the global interpretation.
+P_VALUES = ("normal", "permutation")
+
+#: Permutations when none are asked for and no FDR threshold needs more.
+DEFAULT_PERMUTATIONS = 999
+
+#: Most permutations chosen automatically (beyond: refused with the number needed).
+MAX_AUTO_PERMUTATIONS = 99_999
 
 #: Confidence levels of Gi_Bin: (bin, two-sided alpha).
 _BIN_LEVELS = ((1, 0.10), (2, 0.05), (3, 0.01))
@@ -766,6 +790,16 @@ def fdr_cutoff(p, alpha):
     return float(p[ok[-1]]) if len(ok) else -1.0
 
 
+def format_p(p):
+    """A p-value as the report's tables print it (3 decimals; 3 digits below 0.001).
+
+    >>> format_p(0.99178), format_p(0.0004321), format_p(6e-13)
+    ('0.992', '0.000432', '6e-13')
+    """
+    p = float(p)
+    return f"{p:.3g}" if abs(p) < 1e-3 and p != 0 else f"{p:.3f}"
+
+
 def gi_bins(z, p, *, fdr=False):
     """Gi_Bin confidence classes: +-3/+-2/+-1 for p <= 0.01/0.05/0.10 (two-sided), else 0.
 
@@ -784,27 +818,89 @@ def gi_bins(z, p, *, fdr=False):
     return bins
 
 
-def _warn_resolution(permutations, n, fdr, alpha, inference="sim"):
-    """Warn when the permutations cannot reach the FDR threshold of the best-ranked room."""
-    if not fdr or inference != "sim" or not permutations:
-        return
-    smallest = 2.0 / (permutations + 1)
-    if smallest > alpha / n:
-        need = int(math.ceil(2 * n / alpha)) - 1
+def permutations_needed(n, alpha):
+    """Fewest permutations whose smallest two-sided p-value passes FDR for the best of ``n``.
+
+    With ``P`` permutations the smallest two-sided pseudo p-value is
+    ``2 / (P + 1)``; the Benjamini-Hochberg threshold of the best-ranked of
+    ``n`` tests at level ``alpha`` is ``alpha / n``.  Below this number no
+    room can be significant after FDR correction, however extreme.
+
+    Examples
+    --------
+    >>> permutations_needed(88, 0.05), permutations_needed(88, 0.01)
+    (3519, 17599)
+    """
+    return max(1, int(math.ceil(2.0 * n / alpha - 1e-9)) - 1)
+
+
+def _round_up(p):
+    """Round a number of permutations up to ...999 (999, 3999, 17999)."""
+    return int(math.ceil((p + 1) / 1000.0)) * 1000 - 1
+
+
+def _resolve_permutations(permutations, n, fdr, *, what, levels):
+    """The permutations to use, and whether FDR at ``levels`` can be reached.
+
+    ``permutations=None`` picks :data:`DEFAULT_PERMUTATIONS`, or with FDR enough
+    for the strictest level in ``levels`` (or the loosest, when the strictest
+    needs more than :data:`MAX_AUTO_PERMUTATIONS`).  Returns ``(permutations,
+    unreachable levels)``; raises when even the loosest level is unreachable.
+    """
+    levels = sorted(levels)  # strict first
+    if permutations is not None:
+        if not fdr:
+            return permutations, []
+        short = [a for a in levels if permutations < permutations_needed(n, a)]
+        if short and short[-1] == levels[-1]:
+            need = permutations_needed(n, levels[-1])
+            raise ArgumentError(
+                f"{what} with FDR over {n} rooms: with {permutations} permutations the smallest "
+                f"two-sided p-value is {2.0 / (permutations + 1):.2g}, above the FDR threshold "
+                f"{levels[-1] / n:.2g} of the best room at {levels[-1]:g}, so no room could ever "
+                f"be significant; use at least {need} permutations (permutations= / "
+                "--permutations / Permutations), leave the number to be chosen automatically, or "
+                "use normal p-values (p_values='normal' / --p-values normal)")
+        return permutations, short
+    if not fdr:
+        return DEFAULT_PERMUTATIONS, []
+    for k, a in enumerate(levels):
+        need = _round_up(max(DEFAULT_PERMUTATIONS, permutations_needed(n, a)))
+        if need <= MAX_AUTO_PERMUTATIONS:
+            return need, levels[:k]
+    need = permutations_needed(n, levels[-1])
+    raise ArgumentError(
+        f"{what} with FDR over {n} rooms needs at least {need} permutations (more than the "
+        f"{MAX_AUTO_PERMUTATIONS} chosen automatically); give permutations={need} "
+        f"(--permutations {need}) if you can wait, or use normal p-values "
+        "(p_values='normal' / --p-values normal)")
+
+
+def _warn_unreachable(short, permutations, n, what):
+    if short:
+        need = permutations_needed(n, short[0])
         warnings.warn(
-            f"with {permutations} permutations the smallest two-sided p-value is {smallest:.2g}, "
-            f"above the FDR threshold {alpha / n:.2g} of the best of {n} rooms at {alpha:g}: a "
-            f"single hot room can never be significant; use at least {need} permutations",
-            StatsWarning, stacklevel=3)
+            f"{what}: with {permutations} permutations and FDR over {n} rooms no room can reach "
+            f"the {100 * (1 - short[0]):.0f} % level (p <= {short[0]:g}); use at least {need} "
+            "permutations for it", StatsWarning, stacklevel=3)
 
 
-def _check_stats_options(permutations, seed):
-    if isinstance(permutations, bool) or not isinstance(permutations, (int, np.integer)) \
+def _check_stats_options(permutations, seed, *, auto=True):
+    if permutations is None and auto:
+        pass
+    elif isinstance(permutations, bool) or not isinstance(permutations, (int, np.integer)) \
             or permutations < 0:
         raise ArgumentError(f"permutations must be an integer >= 0 (999 is usual), got {permutations!r}")
+    else:
+        permutations = int(permutations)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ArgumentError(f"seed must be an integer >= 0, got {seed!r}")
-    return int(permutations), int(seed)
+    return permutations, int(seed)
+
+
+def _check_p_values(p_values):
+    choice(p_values, P_VALUES, "p_values")
+    return p_values
 
 
 def _prepare(values, w):
@@ -943,16 +1039,16 @@ class LocalGi:
     p_norm : numpy.ndarray, shape (n,)
         Two-sided analytical p-value of ``z``.
     p_sim : numpy.ndarray, shape (n,)
-        Permutation pseudo p-value (esda ``p_sim``, one-sided); NaN without
-        permutations.
+        Conditional-permutation pseudo p-value (esda ``p_sim``, one-sided; the
+        room's own value held fixed); NaN without permutations.
     p : numpy.ndarray, shape (n,)
-        The two-sided p-value used for ``bin`` (see ``inference``).
+        The two-sided p-value used for ``bin`` (see ``p_values``).
     bin : numpy.ndarray of int8, shape (n,)
         Gi_Bin, -3..3.
     island : numpy.ndarray of bool, shape (n,)
     permutations, seed : int
     fdr : bool
-    inference : {"sim", "norm"}
+    p_values : {"normal", "permutation"}
     """
 
     ids: np.ndarray
@@ -966,7 +1062,7 @@ class LocalGi:
     permutations: int
     seed: int
     fdr: bool
-    inference: str
+    p_values: str
 
     def hot(self, level=2):
         """Ids of hot spots with ``Gi_Bin >= level`` (2 = 95 % confidence)."""
@@ -977,7 +1073,7 @@ class LocalGi:
         return self.ids[self.bin <= -level]
 
 
-def local_gi(values, w, *, permutations=999, seed=0, fdr=False, inference="sim"):
+def local_gi(values, w, *, permutations=None, seed=0, fdr=False, p_values="normal"):
     """Local Getis-Ord Gi* (``star=True``) with z-scores, p-values and Gi_Bin.
 
     Parameters
@@ -987,19 +1083,44 @@ def local_gi(values, w, *, permutations=999, seed=0, fdr=False, inference="sim")
     w : libpysal.weights.W
         Spatial weights (not modified; Gi* uses them as binary weights with
         each room's own value included).
-    permutations : int
-        Conditional permutations for ``p_sim`` (0: analytical only).
+    permutations : int, optional
+        Conditional permutations for ``p_sim`` (0: analytical only).  None
+        (the default): 999, or with ``p_values="permutation"`` and ``fdr``
+        enough for the 99 % class (at most :data:`MAX_AUTO_PERMUTATIONS`).
     seed : int
         Seed of the permutations (same seed, same p-values).
     fdr : bool
         Benjamini-Hochberg False Discovery Rate correction of Gi_Bin.
-    inference : {"sim", "norm"}
-        p-value behind Gi_Bin: permutation (two-sided ``2 * p_sim``) or
-        analytical.
+    p_values : {"normal", "permutation"}
+        p-value behind Gi_Bin: the normal p-value of the z-score (the
+        default, as ArcGIS's Gi_Bin) or the two-sided permutation p-value
+        ``min(1, 2 * p_sim)``.
 
     Returns
     -------
     LocalGi
+
+    Raises
+    ------
+    ArgumentError
+        With ``p_values="permutation"`` and ``fdr``, when ``permutations`` is
+        too small for any room to be significant (the message gives the number
+        needed).
+
+    Notes
+    -----
+    ``z`` is ``(sum_j w_ij x_j - xbar W_i) / (s sqrt((n S_1i - W_i^2) / (n - 1)))``
+    over the room and its neighbours (Ord & Getis 1995, eq. 14), its normal
+    p-value two-sided.  The permutation p-value holds the room's own value
+    fixed and shuffles its neighbours (conditional randomisation, Anselin
+    1995), so it tests the neighbours only: a busy dead-end room beside a
+    quiet corridor is not significant by it.
+
+    References
+    ----------
+    .. [1] Ord, J. K., Getis, A. (1995). Local spatial autocorrelation statistics:
+       distributional issues and an application. Geographical Analysis 27(4),
+       286-306. https://doi.org/10.1111/j.1538-4632.1995.tb00912.x
 
     Examples
     --------
@@ -1007,15 +1128,15 @@ def local_gi(values, w, *, permutations=999, seed=0, fdr=False, inference="sim")
 
     >>> from libpysal.weights import lat2W
     >>> y = [30.0 if i in (14, 15, 20, 21) else 1.0 for i in range(36)]
-    >>> gi = local_gi(y, lat2W(6, 6), permutations=999, seed=1)
+    >>> gi = local_gi(y, lat2W(6, 6), seed=1)
     >>> bool((gi.bin[[14, 15, 20, 21]] > 0).all()), gi.bin[[0, 5, 30, 35]].tolist()
     (True, [0, 0, 0, 0])
     """
     permutations, seed = _check_stats_options(permutations, seed)
-    choice(inference, ("sim", "norm"), "inference")
-    if inference == "sim" and permutations == 0:
-        raise ArgumentError("inference='sim' needs permutations > 0; use inference='norm' for "
-                            "analytical p-values only")
+    _check_p_values(p_values)
+    if p_values == "permutation" and permutations == 0:
+        raise ArgumentError("p_values='permutation' needs permutations > 0; use p_values='normal' "
+                            "for analytical p-values only")
     y, ids, island, sub, ys = _prepare(values, w)
     if (ys < 0).any():
         raise ArgumentError("Gi* needs non-negative values (counts, rates, amounts); shift or "
@@ -1024,6 +1145,11 @@ def local_gi(values, w, *, permutations=999, seed=0, fdr=False, inference="sim")
         raise ArgumentError("all values are 0 in the connected rooms; Gi* has nothing to compare")
     if np.ptp(ys) == 0:
         raise ArgumentError("all rooms have the same value; there is no hot or cold spot to find")
+    by_perm = p_values == "permutation"
+    permutations, short = _resolve_permutations(
+        permutations, len(ys), fdr and by_perm, what="Gi* with permutation p-values",
+        levels=(0.01, 0.05))  # the 99 % and 95 % classes
+    _warn_unreachable(short, permutations, len(ys), "Gi* with permutation p-values")
     binary = _binary(sub)
     with _quiet_libpysal():
         g = G_Local(ys, binary, transform="B", permutations=0, star=True, n_jobs=1)
@@ -1041,14 +1167,13 @@ def local_gi(values, w, *, permutations=999, seed=0, fdr=False, inference="sim")
     z[whole] = 0.0
     p_norm[whole] = 1.0
     p_sim[whole] = 1.0
-    p = np.minimum(1.0, 2.0 * p_sim) if inference == "sim" else p_norm
-    _warn_resolution(permutations, len(ys), fdr, 0.05, inference)
+    p = np.minimum(1.0, 2.0 * p_sim) if by_perm else p_norm
     bins = gi_bins(z, p, fdr=fdr)
     return LocalGi(ids=_readonly(ids), g=_fill(island, g.Gs, 0.0), z=_fill(island, z, 0.0),
                    p_norm=_fill(island, p_norm, 1.0), p_sim=_fill(island, p_sim, 1.0),
                    p=_fill(island, p, 1.0), bin=_fill(island, bins, 0, np.int8),
                    island=_readonly(island), permutations=permutations, seed=seed, fdr=bool(fdr),
-                   inference=inference)
+                   p_values=p_values)
 
 
 @dataclass(frozen=True, eq=False)
@@ -1111,7 +1236,7 @@ def _check_alpha(alpha):
     return float(alpha)
 
 
-def local_moran(values, w, *, permutations=999, seed=0, fdr=False, alpha=0.05):
+def local_moran(values, w, *, permutations=None, seed=0, fdr=False, alpha=0.05):
     """Local Moran's I (LISA) with quadrants HH/LL/HL/LH and significance.
 
     Parameters
@@ -1120,8 +1245,10 @@ def local_moran(values, w, *, permutations=999, seed=0, fdr=False, alpha=0.05):
     w : libpysal.weights.W
         Used with its own ``transform`` (row-standardised or binary); not
         modified.
-    permutations : int
-        Conditional permutations (> 0).
+    permutations : int, optional
+        Conditional permutations (> 0).  None (the default): 999, or with
+        ``fdr`` enough for the best room to pass the FDR threshold at
+        ``alpha`` (at most :data:`MAX_AUTO_PERMUTATIONS`).
     seed : int
     fdr : bool
         Benjamini-Hochberg correction of the significance.
@@ -1147,6 +1274,12 @@ def local_moran(values, w, *, permutations=999, seed=0, fdr=False, alpha=0.05):
     y, ids, island, sub, ys = _prepare(values, w)
     if np.ptp(ys) == 0:
         raise ArgumentError("all rooms have the same value; LISA has nothing to compare")
+    if permutations is None:
+        try:
+            permutations, _ = _resolve_permutations(None, len(ys), fdr, what="LISA",
+                                                    levels=(alpha,))
+        except ArgumentError:
+            permutations = MAX_AUTO_PERMUTATIONS  # the warning below says what is missing
     transform = str(w.transform).lower()
     if transform not in ("r", "b"):
         transform = "r"
@@ -1161,7 +1294,8 @@ def local_moran(values, w, *, permutations=999, seed=0, fdr=False, alpha=0.05):
     with np.errstate(divide="ignore", invalid="ignore"):
         z_sim = np.where(std > 0, (np.asarray(lm.Is) - mean) / std, 0.0)
     p = np.minimum(1.0, 2.0 * p_sim)
-    _warn_resolution(permutations, len(ys), fdr, alpha)
+    if fdr and permutations < permutations_needed(len(ys), alpha):
+        _warn_unreachable([alpha], permutations, len(ys), "LISA")
     cut = fdr_cutoff(p, alpha) if fdr else alpha
     sig = p <= cut
     quad = np.array([_QUADRANTS.get(int(q), "ns") for q in lm.q], dtype=object)
@@ -1202,6 +1336,10 @@ class GlobalAutocorrelation:
     permutations, seed : int
     transform : str
     alpha : float
+    p_values : {"normal", "permutation"}
+        Which two-sided p-value :attr:`moran_p`, :attr:`geary_p` and the
+        interpretation use (permutation: ``min(1, 2 * p_sim)``; normal when
+        there are no permutations).
     """
 
     n: int
@@ -1219,19 +1357,28 @@ class GlobalAutocorrelation:
     seed: int
     transform: str
     alpha: float = 0.05
+    p_values: str = "normal"
 
     def _p(self, which):
         sim = getattr(self, f"{which}_p_sim")
-        return min(1.0, 2.0 * sim) if sim == sim else getattr(self, f"{which}_p_norm")
+        if self.p_values == "permutation" and sim == sim:
+            return min(1.0, 2.0 * sim)
+        return getattr(self, f"{which}_p_norm")
+
+    @property
+    def p_kind(self):
+        """Words for the p-value quoted: ``normal`` or ``permutations``."""
+        return ("permutations" if self.p_values == "permutation" and self.moran_p_sim == self.moran_p_sim
+                else "normal")
 
     @property
     def moran_p(self):
-        """Two-sided p-value used in the interpretation (permutation if available)."""
+        """Two-sided p-value used in the interpretation (see ``p_values``)."""
         return self._p("moran")
 
     @property
     def geary_p(self):
-        """Two-sided p-value used in the interpretation (permutation if available)."""
+        """Two-sided p-value used in the interpretation (see ``p_values``)."""
         return self._p("geary")
 
     def interpretation(self):
@@ -1239,28 +1386,30 @@ class GlobalAutocorrelation:
         a = self.alpha
         out = []
         conf = f"{100 * (1 - a):.0f} %"
+        mp = f"two-sided {self.p_kind} p = {format_p(self.moran_p)}"
+        gp = f"two-sided {self.p_kind} p = {format_p(self.geary_p)}"
         if self.moran_p <= a:
             if self.moran_i > self.moran_ei:
-                out.append(f"Moran's I = {self.moran_i:.3f} (p = {self.moran_p:.3g}): the pattern is "
+                out.append(f"Moran's I = {self.moran_i:.3f} ({mp}): the pattern is "
                            "clustered -- rooms with high values tend to be joined to rooms with high "
                            "values, and quiet rooms to quiet rooms, more than chance would give "
                            f"(significant at {conf}).")
             else:
-                out.append(f"Moran's I = {self.moran_i:.3f} (p = {self.moran_p:.3g}): the pattern is "
+                out.append(f"Moran's I = {self.moran_i:.3f} ({mp}): the pattern is "
                            "dispersed, like a checkerboard -- busy rooms tend to be next to quiet "
                            f"rooms (significant at {conf}).")
         else:
-            out.append(f"Moran's I = {self.moran_i:.3f} (p = {self.moran_p:.3g}): no evidence of "
+            out.append(f"Moran's I = {self.moran_i:.3f} ({mp}): no evidence of "
                        "clustering -- the values look as if they were spread at random over the "
                        f"rooms (not significant at {conf}).")
         if self.geary_p <= a:
             kind = ("similar values next to each other (positive autocorrelation)"
                     if self.geary_c < self.geary_ec else
                     "neighbouring rooms differing more than chance (negative autocorrelation)")
-            out.append(f"Geary's C = {self.geary_c:.3f} (p = {self.geary_p:.3g}), which is "
+            out.append(f"Geary's C = {self.geary_c:.3f} ({gp}), which is "
                        f"{'below' if self.geary_c < 1 else 'above'} 1: {kind}.")
         else:
-            out.append(f"Geary's C = {self.geary_c:.3f} (p = {self.geary_p:.3g}): close enough to 1 "
+            out.append(f"Geary's C = {self.geary_c:.3f} ({gp}): close enough to 1 "
                        "to be chance -- neighbours are neither clearly alike nor clearly different.")
         return out
 
@@ -1277,7 +1426,11 @@ class GlobalAutocorrelation:
         return d
 
     def table(self):
-        """One row per statistic: statistic, value, expected, z, p_norm, p_sim."""
+        """One row per statistic: statistic, value, expected, z, p_norm, p_sim (one-sided), p, p_values.
+
+        ``p`` is the two-sided p-value the interpretation quotes, ``p_values``
+        which one it is (``normal`` or ``permutations``).
+        """
         return pd.DataFrame({
             "statistic": ["Moran's I", "Geary's C"],
             "value": [self.moran_i, self.geary_c],
@@ -1285,6 +1438,8 @@ class GlobalAutocorrelation:
             "z": [self.moran_z, self.geary_z],
             "p_norm": [self.moran_p_norm, self.geary_p_norm],
             "p_sim": [self.moran_p_sim, self.geary_p_sim],
+            "p": [self.moran_p, self.geary_p],
+            "p_values": [self.p_kind] * 2,
             "n": [self.n, self.n],
             "permutations": [self.permutations] * 2,
             "seed": [self.seed] * 2,
@@ -1292,7 +1447,7 @@ class GlobalAutocorrelation:
         })
 
 
-def global_autocorrelation(values, w, *, permutations=999, seed=0, alpha=0.05):
+def global_autocorrelation(values, w, *, permutations=999, seed=0, alpha=0.05, p_values="normal"):
     """Global Moran's I and Geary's C with analytical and permutation p-values.
 
     Parameters
@@ -1306,6 +1461,8 @@ def global_autocorrelation(values, w, *, permutations=999, seed=0, alpha=0.05):
         Seed (numpy's global generator is seeded for esda and restored after).
     alpha : float
         Level used by :meth:`GlobalAutocorrelation.interpretation`.
+    p_values : {"normal", "permutation"}
+        Which p-value the interpretation quotes (two-sided either way).
 
     Returns
     -------
@@ -1319,8 +1476,9 @@ def global_autocorrelation(values, w, *, permutations=999, seed=0, alpha=0.05):
     >>> round(g.moran_i, 3), g.moran_p < 0.05, g.geary_c > 1
     (-1.0, True, True)
     """
-    permutations, seed = _check_stats_options(permutations, seed)
+    permutations, seed = _check_stats_options(permutations, seed, auto=False)
     alpha = _check_alpha(alpha)
+    _check_p_values(p_values)
     y, ids, island, sub, ys = _prepare(values, w)
     if np.ptp(ys) == 0:
         raise ArgumentError("all rooms have the same value; Moran's I and Geary's C are undefined")
@@ -1337,7 +1495,7 @@ def global_autocorrelation(values, w, *, permutations=999, seed=0, alpha=0.05):
         geary_c=float(c.C), geary_ec=float(c.EC), geary_z=float(c.z_norm),
         geary_p_norm=float(min(1.0, 2.0 * c.p_norm)),
         geary_p_sim=float(c.p_sim) if permutations else nan,
-        permutations=permutations, seed=seed, transform=transform, alpha=alpha)
+        permutations=permutations, seed=seed, transform=transform, alpha=alpha, p_values=p_values)
 
 
 # ---------------------------------------------------------------------------
@@ -1368,8 +1526,8 @@ class GridHotspots:
     shape: tuple
 
 
-def grid_hotspots(rooms, events, cell, *, weight=None, permutations=999, seed=0, fdr=False,
-                  inference="sim"):
+def grid_hotspots(rooms, events, cell, *, weight=None, permutations=None, seed=0, fdr=False,
+                  p_values="normal"):
     """Gi* of event counts on a regular grid over the rooms (for comparison).
 
     Parameters
@@ -1381,7 +1539,7 @@ def grid_hotspots(rooms, events, cell, *, weight=None, permutations=999, seed=0,
         Points (reprojected like :func:`room_values`).
     cell : float
         Cell size in map units.
-    weight, permutations, seed, fdr, inference
+    weight, permutations, seed, fdr, p_values
         As for :func:`room_values` and :func:`local_gi`.
 
     Returns
@@ -1444,7 +1602,7 @@ def grid_hotspots(rooms, events, cell, *, weight=None, permutations=999, seed=0,
         neighbors[k] = nb
     w = _w_from(neighbors, list(range(len(rc))), "b")
     _warn_islands(w, "grid cell")
-    gi = local_gi(counts, w, permutations=permutations, seed=seed, fdr=fdr, inference=inference)
+    gi = local_gi(counts, w, permutations=permutations, seed=seed, fdr=fdr, p_values=p_values)
     layer = gpd.GeoDataFrame({
         "cell_id": np.arange(len(rc), dtype=np.int64), "row": rc[:, 0], "col": rc[:, 1],
         "n_events": counts, "gi_z": np.asarray(gi.z), "gi_p": np.asarray(gi.p),
@@ -1512,7 +1670,7 @@ class HotspotResult:
             f"{self.values.n} rooms, values: {self.values.label}",
             f"Gi* hot spots (95 %+): {', '.join(map(str, gi.hot())) or 'none'}; "
             f"cold spots: {', '.join(map(str, gi.cold())) or 'none'}"
-            + (" (FDR corrected)" if gi.fdr else ""),
+            + f" ({gi.p_values} p-values" + (", FDR corrected)" if gi.fdr else ")"),
             "LISA clusters: " + ", ".join(f"{k} {v}" for k, v in lisa.counts().items() if v),
         ]
         lines += self.global_stats.interpretation()
@@ -1528,9 +1686,9 @@ def _room_doors(layers, rooms):
 
 
 def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, weights="doors",
-             adjacency=None, distance=0.5, k=4, transform="r", permutations=999, seed=0, fdr=False,
-             alpha=0.05, inference="sim", grid=None, id_field="room_id", provenance=None,
-             progress=None):
+             adjacency=None, distance=0.5, k=4, transform="r", permutations=None, seed=0,
+             fdr=False, alpha=0.05, p_values="normal", grid=None, id_field="room_id",
+             provenance=None, progress=None):
     """Room hot spots (Gi*), LISA clusters and global autocorrelation in one call.
 
     Parameters
@@ -1545,9 +1703,15 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
         ``doors``, ``walls[:DISTANCE]`` or ``knn:K`` (:func:`parse_weights`).
     adjacency, distance, k, transform
         As for :func:`room_weights` (``distance``/``k`` in ``weights`` win).
-    permutations, seed, fdr, alpha, inference
+    permutations : int, optional
+        Permutations of every pseudo p-value.  None (the default): 999, or
+        with ``fdr`` enough for the best room to pass the FDR threshold (of
+        LISA at ``alpha``, and with ``p_values="permutation"`` of Gi* at 99 %).
+    seed, fdr, alpha, p_values
         As for :func:`local_gi`, :func:`local_moran`,
-        :func:`global_autocorrelation`.
+        :func:`global_autocorrelation`; ``p_values`` (``"normal"``, the
+        default, or ``"permutation"``) is behind Gi_Bin and the global
+        interpretation.
     grid : float, optional
         Also run Gi* on a regular grid of this cell size (map units).
     id_field : str
@@ -1572,6 +1736,7 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
         raise ArgumentError("permutations must be > 0: the LISA significance comes from "
                             "permutations (999 is usual)")
     alpha = _check_alpha(alpha)
+    _check_p_values(p_values)
     if grid is not None and events is None:
         raise ArgumentError("grid comparison counts events: it needs events, not a field")
     prog(0.0, "values per room")
@@ -1579,18 +1744,29 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
                          id_field=id_field)
     prog(0.1, f"{spec['method']} weights")
     w = room_weights(layers, adjacency=adjacency, transform=transform, id_field=id_field, **spec)
+    if permutations is None:
+        n = sum(1 for i in w.id_order if w.neighbors[i])
+        try:
+            chosen = [_resolve_permutations(None, n, fdr, what="LISA", levels=(alpha,))[0]]
+        except ArgumentError:  # LISA then warns what it cannot reach
+            chosen = [MAX_AUTO_PERMUTATIONS]
+        if p_values == "permutation":
+            chosen.append(_resolve_permutations(None, n, fdr, what="Gi* with permutation p-values",
+                                                levels=(0.01, 0.05))[0])
+        permutations = max(chosen)
     prog(0.2, f"local Gi* ({permutations} permutations)")
-    gi = local_gi(values, w, permutations=permutations, seed=seed, fdr=fdr, inference=inference)
+    gi = local_gi(values, w, permutations=permutations, seed=seed, fdr=fdr, p_values=p_values)
     prog(0.45, "local Moran's I (LISA)")
     lisa = local_moran(values, w, permutations=permutations, seed=seed, fdr=fdr, alpha=alpha)
     prog(0.7, "global Moran's I and Geary's C")
-    glob = global_autocorrelation(values, w, permutations=permutations, seed=seed, alpha=alpha)
+    glob = global_autocorrelation(values, w, permutations=permutations, seed=seed, alpha=alpha,
+                                  p_values=p_values)
     grid_result = None
     if grid is not None:
         prog(0.8, f"grid comparison ({grid:g} cells)")
         grid_result = grid_hotspots(rooms_gdf, events, grid, weight=weight,
-                                    permutations=permutations, seed=seed, fdr=fdr,
-                                    inference=inference)
+                                    permutations=None if p_values == "permutation" else permutations,
+                                    seed=seed, fdr=fdr, p_values=p_values)
     layer = rooms_gdf.copy()
     if id_field not in layer.columns:
         layer.insert(0, id_field, np.asarray(values.ids))
@@ -1614,7 +1790,7 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
         "distance": spec["distance"] if spec["method"] == "walls" else None,
         "k": spec["k"] if spec["method"] == "knn" else None,
         "transform": str(w.transform).lower(), "permutations": permutations, "seed": seed,
-        "fdr": bool(fdr), "alpha": alpha, "inference": gi.inference, "grid": grid,
+        "fdr": bool(fdr), "alpha": alpha, "p_values": gi.p_values, "grid": grid,
         "esda": esda.__version__, "libpysal": libpysal.__version__,
     }
     prov = dict(provenance or {})

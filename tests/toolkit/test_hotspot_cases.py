@@ -1,0 +1,225 @@
+"""Hot spots an analyst expects to find, on a generated office floor (issue 19, part 1).
+
+The floor is :func:`indoortopo.synthetic.office_floor`'s ground truth (88 rooms
+and 7 corridors, the doors it cut), so the room graph is known exactly.  The
+Gi* z-scores, normal p-values and FDR classes are also recomputed here from
+the textbook formulas (Ord & Getis 1995; Benjamini & Hochberg 1995) without
+esda.
+"""
+
+import math
+import re
+
+import geopandas as gpd
+import numpy as np
+import pytest
+from affine import Affine
+from rasterio import features
+from shapely.geometry import LineString, Point, shape
+from shapely.ops import unary_union
+
+from indoortopo import cli, io, report, stats, synthetic
+from indoortopo.errors import ArgumentError
+
+CRS = "EPSG:25832"
+
+
+@pytest.fixture(scope="module")
+def floor():
+    plan = synthetic.office_floor((440, 540), seed=0, pixel_size=0.1, room_size=(3.0, 6.0))
+    assert plan.n_rooms == 88
+    t = Affine(0.1, 0, 413000.0, 0, -0.1, 5318000.0)
+    labels = np.asarray(plan.labels, dtype=np.int32)
+    parts = {}
+    for geom, v in features.shapes(labels, mask=labels > 0, transform=t):
+        parts.setdefault(int(v), []).append(shape(geom))
+    ids = sorted(parts)
+    rooms = gpd.GeoDataFrame({"room_id": ids, "kind": [plan.kinds[i - 1] for i in ids]},
+                             geometry=[unary_union(parts[i]) for i in ids], crs=CRS)
+    dl = np.asarray(plan.door_labels)
+    centre = dict(zip(ids, rooms.geometry.representative_point()))
+    adjacency = gpd.GeoDataFrame(
+        {"room_a": dl[:, 0], "room_b": dl[:, 1]},
+        geometry=[LineString([centre[a], centre[b]]) for a, b in dl], crs=CRS)
+    nb = {i: set() for i in ids}
+    for a, b in zip(adjacency.room_a, adjacency.room_b):
+        nb[int(a)].add(int(b))
+        nb[int(b)].add(int(a))
+    return {"rooms": rooms, "adjacency": adjacency}, nb
+
+
+def events(rooms, per_room, seed=0):
+    rng = np.random.default_rng(seed)
+    pts = []
+    for rid, g in zip(rooms["room_id"], rooms.geometry):
+        x0, y0, x1, y1 = g.bounds
+        k = per_room[int(rid)]
+        while k:
+            p = Point(rng.uniform(x0, x1), rng.uniform(y0, y1))
+            if g.contains(p):
+                pts.append(p)
+                k -= 1
+    return gpd.GeoDataFrame(geometry=pts, crs=rooms.crs)
+
+
+def textbook_gi(y, nb, order):
+    """Gi* z (Ord & Getis 1995, eq. 14, binary weights, w_ii = 1) and two-sided normal p."""
+    y = np.asarray(y, float)
+    n = len(y)
+    xbar = y.mean()
+    s = math.sqrt((y ** 2).mean() - xbar ** 2)
+    pos = {r: k for k, r in enumerate(order)}
+    z = np.empty(n)
+    for k, r in enumerate(order):
+        members = [k] + [pos[j] for j in nb[r]]
+        wi = len(members)  # W_i = S_1i for binary weights
+        z[k] = (y[members].sum() - xbar * wi) / (s * math.sqrt((n * wi - wi ** 2) / (n - 1)))
+    p = np.array([math.erfc(abs(v) / math.sqrt(2)) for v in z])
+    return z, p
+
+
+def textbook_bins(z, p, fdr):
+    """Gi_Bin by hand: for each level, BH keeps the k smallest p with p_(k) <= level k / m."""
+    bins = np.zeros(len(z), int)
+    order = np.argsort(p)
+    m = len(p)
+    for level, a in ((1, 0.10), (2, 0.05), (3, 0.01)):
+        if fdr:
+            passed = [k for k in range(m) if p[order[k]] <= a * (k + 1) / m]
+            sig = np.zeros(m, bool)
+            if passed:
+                sig[order[:passed[-1] + 1]] = True
+        else:
+            sig = p <= a
+        bins[sig] = level * np.sign(z[sig])
+    return bins
+
+
+@pytest.fixture(scope="module")
+def one_hot(floor):
+    """285 events in one room, 85 in each of its neighbours, 5 in every other room."""
+    layers, nb = floor
+    rooms = layers["rooms"]
+    candidates = [int(r) for r, k in zip(rooms.room_id, rooms.kind) if k == "room"]
+    hot = max(candidates, key=lambda r: (len(nb[r]), -r))
+    per = {int(r): 5 for r in rooms.room_id}
+    per[hot] = 285
+    for j in nb[hot]:
+        per[j] = 85
+    return hot, per, events(rooms, per)
+
+
+@pytest.mark.parametrize("fdr", [False, True])
+def test_one_busy_room_is_hot_with_the_defaults(floor, one_hot, fdr):
+    layers, nb = floor
+    hot, per, ev = one_hot
+    res = stats.hotspots(layers, ev, fdr=fdr)
+    lay = res.layer.set_index("room_id")
+    assert lay.loc[hot, "gi_bin"] == 3
+    assert hot in res.gi.hot(level=3)
+    # the classes come from the normal p-values, recomputed here without esda
+    order = list(res.weights.id_order)
+    y = np.array([per[r] for r in order], float)
+    z, p = textbook_gi(y, nb, order)
+    np.testing.assert_allclose(res.gi.z, z, rtol=1e-9)
+    np.testing.assert_allclose(res.gi.p_norm, p, rtol=1e-6, atol=1e-300)
+    np.testing.assert_allclose(res.gi.p, res.gi.p_norm)
+    assert res.gi.bin.tolist() == textbook_bins(z, p, fdr).tolist()
+    assert z[order.index(hot)] > 7
+
+
+def test_permutation_p_values_with_fdr_choose_enough_or_refuse(floor, one_hot):
+    layers, _ = floor
+    hot, _, ev = one_hot
+    n = len(layers["rooms"])  # 95 connected regions
+    with pytest.raises(ArgumentError, match=f"use at least {stats.permutations_needed(n, 0.05)} "
+                                            "permutations"):
+        stats.hotspots(layers, ev, fdr=True, p_values="permutation", permutations=999)
+    res = stats.hotspots(layers, ev, fdr=True, p_values="permutation")
+    assert res.parameters["permutations"] >= stats.permutations_needed(n, 0.01)
+    assert res.layer.set_index("room_id").loc[hot, "gi_bin"] == 3
+    assert res.parameters["p_values"] == "permutation"
+
+
+def test_cli_flags_the_hot_room_and_refuses_too_few_permutations(floor, one_hot, tmp_path,
+                                                                  capsys):
+    layers, _ = floor
+    hot, _, ev = one_hot
+    io.write_layers(tmp_path / "floor.gpkg", {"rooms": layers["rooms"],
+                                              "adjacency": layers["adjacency"]})
+    ev.to_file(tmp_path / "ev.gpkg", driver="GPKG")
+    out = tmp_path / "hot.gpkg"
+    assert cli.main(["hotspots", str(tmp_path / "floor.gpkg"), "--events", str(tmp_path / "ev.gpkg"),
+                     "--fdr", "-o", str(out), "-q"]) == 0
+    lay = gpd.read_file(out, layer="hotspots").set_index("room_id")
+    assert lay.loc[hot, "gi_bin"] == 3
+    assert "Gi* hot spots (95 %+): " in capsys.readouterr().out
+    bad = tmp_path / "bad.gpkg"
+    rc = cli.main(["hotspots", str(tmp_path / "floor.gpkg"), "--events", str(tmp_path / "ev.gpkg"),
+                   "--fdr", "--p-values", "permutation", "--permutations", "999", "-o", str(bad),
+                   "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "use at least 3799 permutations" in err and "--p-values normal" in err
+    assert not bad.exists()
+
+
+def five_busy(floor):
+    """Five dead-end rooms (one door each) on one corridor: 35-77 events, Poisson(3) elsewhere."""
+    layers, nb = floor
+    rooms = layers["rooms"]
+    kind = dict(zip(rooms.room_id, rooms.kind))
+    corridor = max((r for r in nb if kind[r] == "corridor"),
+                   key=lambda c: sum(len(nb[j]) == 1 for j in nb[c]))
+    five = sorted(j for j in nb[corridor] if len(nb[j]) == 1)[:5]
+    rng = np.random.default_rng(1)
+    per = {int(r): int(rng.poisson(3)) for r in rooms.room_id}
+    for r, k in zip(five, (35, 45, 56, 66, 77)):
+        per[r] = k
+    return corridor, five, per
+
+
+def test_five_busy_dead_end_rooms(floor):
+    layers, nb = floor
+    corridor, five, per = five_busy(floor)
+    ev = events(layers["rooms"], per, seed=3)
+    res = stats.hotspots(layers, ev)
+    lay = res.layer.set_index("room_id")
+    # with the permutation p-value a busy dead-end room is tested on its corridor only:
+    # the corridor is ordinary, so the 77-event room gets a two-sided p of about 1
+    perm = stats.hotspots(layers, ev, p_values="permutation").layer.set_index("room_id")
+    assert perm.loc[five[-1], "gi_p"] > 0.5 and perm.loc[five[-1], "gi_bin"] == 0
+    # the normal p-value tests room + corridor together: hot at 99 % (the 77-event room) ...
+    assert lay.loc[five[-1], "gi_bin"] == 3 and lay.loc[five[-1], "gi_p"] < 1e-3
+    assert (lay.loc[five[1:], "gi_bin"] >= 2).all()  # 45..77 events: 95 % or more
+    # ... and the same arithmetic by hand for each of them: z = (x + corridor - 2 xbar) /
+    # (s sqrt((2n - 4) / (n - 1)))
+    y = np.array([per[int(r)] for r in res.weights.id_order], float)
+    n, xbar, s = len(y), y.mean(), y.std()
+    for r in five:
+        z = (per[r] + per[corridor] - 2 * xbar) / (s * math.sqrt((2 * n - 4) / (n - 1)))
+        assert lay.loc[r, "gi_z"] == pytest.approx(z, rel=1e-9)
+    # the corridor between them is hot too: its Gi* neighbourhood holds all five
+    assert lay.loc[corridor, "gi_bin"] >= 2
+
+
+def test_report_quotes_the_p_value_its_table_shows(floor, one_hot):
+    layers, _ = floor
+    _, _, ev = one_hot
+    for p_values in ("normal", "permutation"):
+        res = stats.hotspots(layers, ev, p_values=p_values)
+        html = report.render_report(res)
+        g = res.global_stats
+        text = " ".join(g.interpretation())
+        quoted = re.findall(r"Moran's I = [-0-9.]+ \(two-sided (\w+) p = ([0-9.e-]+)\)", text)
+        assert quoted, text
+        kind, value = quoted[0]
+        assert kind == ("permutations" if p_values == "permutation" else "normal")
+        expected = g.moran_p_norm if p_values == "normal" else min(1.0, 2 * g.moran_p_sim)
+        assert value == stats.format_p(expected)
+        row = re.search(r"<tr><td class=\"l\">Moran&#x27;s I</td>(.*?)</tr>", html).group(1)
+        cells = re.findall(r"<td[^>]*>([^<]*)</td>", row)
+        assert value in cells  # the same digits in the table as in the text
+        assert value in html.split("Global statistics")[1]
+        table = g.table()
+        assert table.loc[0, "p"] == pytest.approx(expected)
+        assert table.loc[0, "p_values"] == kind
