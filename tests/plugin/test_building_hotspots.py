@@ -73,7 +73,7 @@ def _direct(brooms, events, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", stats.StatsWarning)
         return building_hotspots(brooms, events["gdf"] if events is not None else None,
-                                 permutations=PERMUTATIONS, seed=SEED, **kw)
+                                 **{"permutations": PERMUTATIONS, "seed": SEED, **kw})
 
 
 def _same(got, want):
@@ -107,9 +107,23 @@ def test_registered(plugin):
     names = {p.name() for p in alg.parameterDefinitions()}
     assert {"BUILDING", "FLOORS", "FLOOR_IDS", "CONNECTORS", "STOREY", "METHOD", "EVENTS",
             "FLOOR_FIELD", "EVENT_WEIGHT", "FIELD", "VERTICAL", "WEIGHTS", "PERMUTATIONS",
-            "SEED"} <= names
+            "SEED", "FDR", "ALPHA", "P_VALUES"} <= names
     outs = {o.name() for o in alg.outputDefinitions()}
     assert {"MORAN_I", "MORAN_P", "VERTICAL_PAIRS", "HOT_SPOTS", "COLD_SPOTS"} <= outs
+
+
+def test_fdr_alpha_and_p_values_reach_the_toolkit(plugin, brooms, events):
+    base = {"BUILDING": str(bs.building_path()), "EVENTS": events["layer"],
+            "FLOOR_FIELD": "storey", "SEED": SEED, "OUTPUT": "TEMPORARY_OUTPUT", "REPORT": ""}
+    res = processing.run("indoortopo:building_hotspots", dict(base, FDR=True, ALPHA=0.1,
+                                                             P_VALUES=1))
+    direct = _direct(brooms, events, floor_field="storey", fdr=True, alpha=0.1,
+                     p_values="permutation", permutations=None)
+    assert direct.parameters["permutations"] > 999  # chosen for the FDR threshold
+    _compare(res["OUTPUT"], direct)
+    with pytest.raises(QgsProcessingException, match=r"use at least \d+ permutations"):
+        processing.run("indoortopo:building_hotspots",
+                       dict(base, FDR=True, P_VALUES=1, PERMUTATIONS=99))
 
 
 def test_events_from_the_building_file_match_toolkit(plugin, brooms, events, tmp_path):

@@ -117,7 +117,7 @@ def _direct(plan_layers, events, **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", stats.StatsWarning)
         return stats.hotspots({"rooms": plan_layers["rooms"], "adjacency": plan_layers["adjacency"]},
-                              events["gdf"], permutations=PERMUTATIONS, seed=SEED, **kw)
+                              events["gdf"], **{"permutations": PERMUTATIONS, "seed": SEED, **kw})
 
 
 def _same(got, want):
@@ -147,7 +147,26 @@ def test_registered(plugin):
     assert {p.name(): p.type() for p in auto.destinationParameterDefinitions()} == {"OUTPUT": "sink"}
     names = {p.name() for p in hot.parameterDefinitions()}
     assert {"ROOMS", "EVENTS", "FIELD", "WEIGHTS", "DISTANCE", "K", "ADJACENCY", "PERMUTATIONS",
-            "SEED", "FDR", "PER_AREA", "GRID"} <= names
+            "SEED", "FDR", "PER_AREA", "GRID", "P_VALUES", "ALPHA"} <= names
+    assert hot.parameterDefinition("PERMUTATIONS").flags() & \
+        hot.parameterDefinition("PERMUTATIONS").FlagOptional
+    assert hot.parameterDefinition("P_VALUES").defaultValue() == 0  # normal, as ArcGIS
+
+
+def test_permutation_p_values_with_fdr_in_qgis(plugin, plan_layers, events):
+    res = processing.run("indoortopo:hotspots", _params(
+        plan_layers, events, PERMUTATIONS=None, P_VALUES=1, FDR=True, OUTPUT="TEMPORARY_OUTPUT",
+        REPORT=""))
+    direct = _direct(plan_layers, events, permutations=None, p_values="permutation", fdr=True)
+    assert direct.parameters["permutations"] >= stats.permutations_needed(9, 0.01)
+    got = {f["room_id"]: (f["gi_p"], f["gi_bin"]) for f in res["OUTPUT"].getFeatures()}
+    for rid, p, b in zip(direct.layer["room_id"], direct.layer["gi_p"], direct.layer["gi_bin"]):
+        assert _same(got[rid][0], p) and got[rid][1] == b
+    assert res["MORAN_P"] == pytest.approx(min(1.0, 2 * direct.global_stats.moran_p_sim))
+    msg = _run_error("indoortopo:hotspots", _params(
+        plan_layers, events, PERMUTATIONS=99, P_VALUES=1, FDR=True, OUTPUT="TEMPORARY_OUTPUT",
+        REPORT=""))
+    assert f"use at least {stats.permutations_needed(9, 0.05)} permutations" in msg
 
 
 def test_hotspots_match_toolkit(plugin, plan_layers, events, tmp_path):

@@ -1,6 +1,7 @@
 """Multi-floor buildings: file format, validation, vertical adjacency, routes across floors, CLI."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -404,6 +405,18 @@ def test_cli_building_hotspots(tmp_path, capsys):
     lay = gpd.read_file(out, layer="hotspots")
     assert lay["n_events"].sum() == 4 and set(lay["floor"]) == {"F0", "F1"}
     assert "building" in capsys.readouterr().out
+    # the same significance options as 'indoortopo hotspots'
+    out2 = tmp_path / "hot2.gpkg"
+    assert main(["building", "hotspots", str(path), "--events", str(tmp_path / "events.gpkg"),
+                 "--fdr", "--alpha", "0.1", "-o", str(out2), "-q"]) == 0
+    params = json.loads((tmp_path / "hot2_global.json").read_text())["parameters"]
+    assert (params["fdr"], params["alpha"], params["p_values"]) == (True, 0.1, "normal")
+    out3 = tmp_path / "hot3.gpkg"
+    rc = main(["building", "hotspots", str(path), "--events", str(tmp_path / "events.gpkg"),
+               "--fdr", "--p-values", "permutation", "--permutations", "99", "-o", str(out3), "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and re.search(r"use at least \d+ permutations", err), err
+    assert not out3.exists()
 
 
 # --------------------------------------------------------------------------- guidance across floors

@@ -933,7 +933,7 @@ def _hotspot_options(options):
     opts = {"permutations": 999, "seed": 0, "weights": "doors"}
     if options:
         bad = sorted(set(options) - {"permutations", "seed", "weights", "fdr", "alpha", "per_area",
-                                     "weight", "transform", "inference"})
+                                     "weight", "transform", "p_values"})
         if bad:
             raise ArgumentError(f"hotspot_options: unknown option(s) {', '.join(bad)}")
         opts.update(options)

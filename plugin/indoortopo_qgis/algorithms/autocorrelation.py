@@ -28,7 +28,8 @@ class AutocorrelationAlgorithm(StatsAlgorithm):
         "checkerboard, or random, with analytical (normal) and permutation p-values.</p>"
         + _VALUES_HELP
         + "<p><b>Output</b>: a table with one row per statistic (statistic, value, expected, z, "
-        "p_norm, p_sim, n, permutations, seed, weights); the values are also returned as "
+        "p_norm, p_sim, p, p_values, n, permutations, seed, weights; p is the two-sided p-value "
+        "the interpretation quotes); the values are also returned as "
         "results (MORAN_I, MORAN_Z, MORAN_P, GEARY_C, ...) and explained in the log. "
         "<i>Permutations</i> 0 gives the analytical p-values only.</p>"
     )
@@ -67,10 +68,13 @@ class AutocorrelationAlgorithm(StatsAlgorithm):
             if feedback.isCanceled():
                 raise QgsProcessingException("Cancelled by the user")
             feedback.setProgress(30.0)
-            feedback.setProgressText(f"Moran's I and Geary's C ({inputs['permutations']} "
-                                     "permutations)")
-            g = stats.global_autocorrelation(values, w, permutations=inputs["permutations"],
-                                             seed=inputs["seed"], alpha=inputs["alpha"])
+            permutations = inputs["permutations"]
+            if permutations is None:
+                permutations = stats.DEFAULT_PERMUTATIONS
+            feedback.setProgressText(f"Moran's I and Geary's C ({permutations} permutations)")
+            g = stats.global_autocorrelation(values, w, permutations=permutations,
+                                             seed=inputs["seed"], alpha=inputs["alpha"],
+                                             p_values=inputs["p_values"])
         self.forwardWarnings(caught, feedback, stats)
         for note in values.notes:
             feedback.pushInfo(f"Note: {note}")

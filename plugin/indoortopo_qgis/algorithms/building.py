@@ -466,6 +466,9 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
     K = "K"
     PERMUTATIONS = "PERMUTATIONS"
     SEED = "SEED"
+    ALPHA = "ALPHA"
+    FDR = "FDR"
+    P_VALUES = "P_VALUES"
     OUTPUT = "OUTPUT"
     REPORT = "REPORT"
     VERTICAL_PAIRS = "VERTICAL_PAIRS"
@@ -488,7 +491,11 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
         "field</i> if set); or <i>Room field</i>, a numeric field of the rooms (area, perimeter, "
         "max_height, kernel_lvl, door_count). <b>Weights</b>: doors (and connectors), walls "
         "(rooms at most <i>Distance</i> apart) or knn (<i>K</i> nearest rooms); walls and knn "
-        "stay on one floor. p-values come from <i>Permutations</i> with <i>Seed</i>.</p>"
+        "stay on one floor. <b>p-values</b>: <i>normal</i> (default: gi_bin from the z-scores, "
+        "FDR on those, as ArcGIS's Gi_Bin) or <i>permutation</i> (from <i>Permutations</i> with "
+        "<i>Seed</i>; empty Permutations: 999, or with FDR as many as it needs). <i>FDR</i>: "
+        "Benjamini-Hochberg correction; <i>Significance level</i>: LISA and the "
+        "interpretation.</p>"
         "<p><b>Output</b>: the rooms of all floors with floor, level, room_key (\"F1:12\"), "
         "floor_room (id on the floor), room_id (building number), value, n_events, gi_z, gi_p, "
         "<b>gi_bin</b> (-3..+3, styled blue to red), lisa_cl ... <b>Report</b>: an HTML page "
@@ -526,11 +533,8 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
             QgsProcessingParameterNumber.Double, 0.5, minValue=0.0))
         self.addParameter(QgsProcessingParameterNumber(
             self.K, "K for knn weights", QgsProcessingParameterNumber.Integer, 4, minValue=1))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.PERMUTATIONS, "Permutations", QgsProcessingParameterNumber.Integer, 999,
-            minValue=1, maxValue=99999))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.SEED, "Random seed", QgsProcessingParameterNumber.Integer, 0, minValue=0))
+        from .hotspots import add_significance_parameters
+        add_significance_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, "Building room hotspots", QgsProcessing.TypeVectorPolygon))
         self.addParameter(QgsProcessingParameterFileDestination(
@@ -573,7 +577,7 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
         return events, floor_field, weight, source.sourceName()
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
-        from .hotspots import StatsAlgorithm, _stats_module
+        from .hotspots import StatsAlgorithm, _stats_module, significance_options
 
         stats = _stats_module()
         import indoortopo
@@ -622,9 +626,8 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
             result = building_hotspots(
                 brooms, events, field=field, floor_field=floor_field,
                 vertical=self.parameterAsBoolean(parameters, self.VERTICAL, context),
-                weights=spec, weight=weight,
-                permutations=self.parameterAsInt(parameters, self.PERMUTATIONS, context),
-                seed=self.parameterAsInt(parameters, self.SEED, context), provenance=provenance,
+                weights=spec, weight=weight, provenance=provenance,
+                **significance_options(self, parameters, context),
                 progress=adapter.progress_callback(feedback, 50.0, 85.0))
         StatsAlgorithm.forwardWarnings(caught, feedback, stats)
         if feedback.isCanceled():

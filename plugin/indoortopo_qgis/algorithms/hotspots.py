@@ -27,17 +27,57 @@ from qgis.core import (
 from .. import deps
 from .base import IndoorTopoBase
 
-__all__ = ["StatsAlgorithm", "HotspotsAlgorithm", "GLOBAL_OUTPUTS"]
+__all__ = ["StatsAlgorithm", "HotspotsAlgorithm", "GLOBAL_OUTPUTS", "P_VALUES",
+           "add_significance_parameters", "significance_options"]
+
+#: P_VALUES enum index -> indoortopo.stats p_values.
+P_VALUES = ("normal", "permutation")
+P_VALUE_NAMES = (
+    "normal: from the Gi* z-score (as ArcGIS's Gi_Bin)",
+    "permutation: conditional permutations (two-sided)",
+)
+
+
+def add_significance_parameters(alg, *, fdr=True, min_permutations=1):
+    """Add P_VALUES, PERMUTATIONS (empty = automatic), SEED, ALPHA and optionally FDR to ``alg``."""
+    alg.addParameter(QgsProcessingParameterEnum(
+        "P_VALUES", "p-values behind gi_bin and the interpretation", options=list(P_VALUE_NAMES),
+        defaultValue=0))
+    alg.addParameter(QgsProcessingParameterNumber(
+        "PERMUTATIONS", "Permutations (empty: 999, or with FDR as many as it needs)",
+        QgsProcessingParameterNumber.Integer, None, optional=True,
+        minValue=min_permutations, maxValue=999999))
+    alg.addParameter(QgsProcessingParameterNumber(
+        "SEED", "Random seed", QgsProcessingParameterNumber.Integer, 0, minValue=0))
+    alg.addParameter(QgsProcessingParameterNumber(
+        "ALPHA", "Significance level (LISA classes, interpretation)",
+        QgsProcessingParameterNumber.Double, 0.05, minValue=1e-6, maxValue=0.5))
+    if fdr:
+        alg.addParameter(QgsProcessingParameterBoolean(
+            "FDR", "False Discovery Rate correction (Benjamini-Hochberg)", False))
+
+
+def significance_options(alg, parameters, context, *, fdr=True):
+    """The toolkit keywords of :func:`add_significance_parameters`' parameters."""
+    perm = None
+    if alg._optional(parameters, "PERMUTATIONS") is not None:
+        perm = alg.parameterAsInt(parameters, "PERMUTATIONS", context)
+    out = {"p_values": P_VALUES[alg.parameterAsEnum(parameters, "P_VALUES", context)],
+           "permutations": perm, "seed": alg.parameterAsInt(parameters, "SEED", context),
+           "alpha": alg.parameterAsDouble(parameters, "ALPHA", context)}
+    if fdr:
+        out["fdr"] = alg.parameterAsBoolean(parameters, "FDR", context)
+    return out
 
 #: Result values with the global statistics: (output name, attribute of GlobalAutocorrelation, description).
 GLOBAL_OUTPUTS = (
     ("N_ROOMS", "n", "Rooms in the statistics (islands excluded)"),
     ("MORAN_I", "moran_i", "Moran's I"),
     ("MORAN_Z", "moran_z", "Moran's I z-score"),
-    ("MORAN_P", "moran_p", "Moran's I p-value (two-sided; permutations)"),
+    ("MORAN_P", "moran_p", "Moran's I p-value (two-sided; normal or permutations, as P_VALUES)"),
     ("GEARY_C", "geary_c", "Geary's C"),
     ("GEARY_Z", "geary_z", "Geary's C z-score"),
-    ("GEARY_P", "geary_p", "Geary's C p-value (two-sided; permutations)"),
+    ("GEARY_P", "geary_p", "Geary's C p-value (two-sided; normal or permutations, as P_VALUES)"),
 )
 
 _VALUES_HELP = (
@@ -55,8 +95,14 @@ _VALUES_HELP = (
     "map units apart; <i>knn</i> - the <i>K</i> rooms with the nearest centroids. LISA, Moran "
     "and Geary use row-standardised weights unless <i>Binary weights</i> is ticked; Gi* always "
     "uses binary weights including the room itself. Rooms without a neighbour (islands) are "
-    "left out and reported. p-values come from <i>Permutations</i> random permutations with "
-    "<i>Seed</i> (same seed, same result).</p>"
+    "left out and reported.</p>"
+    "<p><b>p-values</b>: <i>normal</i> (the default) takes gi_bin and the interpretation from "
+    "the z-scores' normal p-values, with <i>FDR</i> applied to those, as ArcGIS's Hot Spot "
+    "Analysis does; <i>permutation</i> from <i>Permutations</i> conditional permutations with "
+    "<i>Seed</i> (same seed, same result), which hold each room's own value fixed, so a busy "
+    "room with one door to a quiet corridor is not significant by them. LISA always uses "
+    "permutations. Leave <i>Permutations</i> empty to get 999, or with FDR as many as the "
+    "correction needs for a room to pass.</p>"
 )
 
 
@@ -90,6 +136,9 @@ class StatsAlgorithm(IndoorTopoBase):
     PERMUTATIONS = "PERMUTATIONS"
     SEED = "SEED"
     ALPHA = "ALPHA"
+    P_VALUES = "P_VALUES"
+    FDR = "FDR"
+    HAS_FDR = False
 
     #: WEIGHTS enum index -> indoortopo.stats weights method.
     WEIGHT_METHODS = ("doors", "walls", "knn")
@@ -131,14 +180,8 @@ class StatsAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterBoolean(
             self.BINARY, "Binary weights for LISA, Moran and Geary (default: row-standardised)",
             False))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.PERMUTATIONS, "Permutations", QgsProcessingParameterNumber.Integer, 999,
-            minValue=self.MIN_PERMUTATIONS, maxValue=99999))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.SEED, "Random seed", QgsProcessingParameterNumber.Integer, 0, minValue=0))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.ALPHA, "Significance level (LISA classes, interpretation)",
-            QgsProcessingParameterNumber.Double, 0.05, minValue=1e-6, maxValue=0.5))
+        add_significance_parameters(self, fdr=self.HAS_FDR,
+                                    min_permutations=self.MIN_PERMUTATIONS)
         self.initOutputs()
 
     # ------------------------------------------------------------ parsing
@@ -221,10 +264,8 @@ class StatsAlgorithm(IndoorTopoBase):
             "distance": self.parameterAsDouble(parameters, self.DISTANCE, context),
             "k": self.parameterAsInt(parameters, self.K, context),
             "transform": "b" if self.parameterAsBoolean(parameters, self.BINARY, context) else "r",
-            "permutations": self.parameterAsInt(parameters, self.PERMUTATIONS, context),
-            "seed": self.parameterAsInt(parameters, self.SEED, context),
-            "alpha": self.parameterAsDouble(parameters, self.ALPHA, context),
             "provenance": provenance,
+            **significance_options(self, parameters, context, fdr=self.HAS_FDR),
         }
 
     def _adjacency(self, parameters, context, feedback, rooms_src):
@@ -282,7 +323,7 @@ class StatsAlgorithm(IndoorTopoBase):
 
 
 class HotspotsAlgorithm(StatsAlgorithm):
-    FDR = "FDR"
+    HAS_FDR = True
     GRID = "GRID"
     OUTPUT = "OUTPUT"
     GRID_OUTPUT = "GRID_OUTPUT"
@@ -308,8 +349,6 @@ class HotspotsAlgorithm(StatsAlgorithm):
     )
 
     def initOutputs(self):  # noqa: N802
-        self.addParameter(QgsProcessingParameterBoolean(
-            self.FDR, "False Discovery Rate correction (Benjamini-Hochberg)", False))
         self.addParameter(QgsProcessingParameterNumber(
             self.GRID, "Grid cell for a comparison on a regular grid (map units; needs events)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-9))
@@ -350,9 +389,9 @@ class HotspotsAlgorithm(StatsAlgorithm):
                 inputs["layers"], inputs["events"], field=inputs["field"],
                 weight=inputs["weight"], per_area=inputs["per_area"],
                 weights=self.weightsSpec(inputs), transform=inputs["transform"],
-                permutations=inputs["permutations"], seed=inputs["seed"],
-                fdr=self.parameterAsBoolean(parameters, self.FDR, context),
-                alpha=inputs["alpha"], grid=grid, id_field=inputs["id_field"],
+                permutations=inputs["permutations"], seed=inputs["seed"], fdr=inputs["fdr"],
+                alpha=inputs["alpha"], p_values=inputs["p_values"], grid=grid,
+                id_field=inputs["id_field"],
                 provenance=inputs["provenance"],
                 progress=adapter.progress_callback(feedback, 10.0, 80.0))
         self.forwardWarnings(caught, feedback, stats)
