@@ -222,6 +222,19 @@ def floorplan_from_layer(layer, *, band=None, free_threshold=None, invert=False,
     return plan
 
 
+def assign_crs(plan, crs):
+    """The plan with the QgsCoordinateReferenceSystem ``crs`` (the CRS parameter) as its CRS.
+
+    For a raster read without a CRS; ``indoortopo.io.with_crs`` refuses a plan
+    in another CRS or in pixel units, in the words of the parameter.
+    """
+    from indoortopo import io as tio
+
+    if not crs.isValid():
+        return plan
+    return tio.with_crs(plan, _gdal_wkt(crs), option="CRS")
+
+
 def qgis_crs(plan, layer=None):
     """The plan's CRS as QgsCoordinateReferenceSystem (invalid when it has none).
 

@@ -103,7 +103,7 @@ def add_parser(subparsers, reading_options):
                    help="permutations of the hotspots job (default 999)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the hotspots job")
     p.add_argument("--no-dashboard", action="store_true", help="do not serve the Dask dashboard")
-    reading_options(p)
+    reading_options(p, crs=False)
     p.set_defaults(run=run)
     return p
 

@@ -82,7 +82,9 @@ def add_parser(subparsers, reading_options):
                    help="binary weights for LISA/Moran/Geary (default: row-standardised)")
     add_significance_options(p)
     p.add_argument("--per-area", action="store_true", help="values per m2 of room area")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.gpkg",
+                   help="output .gpkg, a folder, or x.shp, which writes x_hotspots.shp (and "
+                        "x_grid.shp with --grid)")
     p.add_argument("--table", metavar="STATS.csv",
                    help="global statistics table (a .json is written beside it)")
     p.add_argument("--report", metavar="REPORT.html", help="also write the HTML report")
@@ -135,6 +137,9 @@ def run(args, progress):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     html = report.render_report(result) if args.report else None
     progress(0.85, "writing outputs")
+    from .cli import _say_shapefiles
+    _say_shapefiles(out, {"hotspots": None, **({"grid": None} if result.grid is not None else {})},
+                    progress)
     written = stats.write_hotspots(result, out, table=args.table)
     if html is not None:
         from ._atomic import atomic_path

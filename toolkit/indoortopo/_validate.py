@@ -38,6 +38,15 @@ def level(tau, name="tau"):
     return int(tau)
 
 
+def coord(value):
+    """A map coordinate for a message, with every digit the user typed (no ``5.318e+06``).
+
+    >>> coord(5318000.0), coord(413000.25), coord(0.1 + 0.2)
+    ('5318000', '413000.25', '0.3')
+    """
+    return f"{float(value):.15g}"
+
+
 def choice(value, options, name):
     if value not in options:
         raise ArgumentError(f"{name} must be one of {', '.join(map(repr, options))}; got {value!r}")

@@ -380,6 +380,7 @@ def plans_from_folder(folder, **defaults):
     p = Path(os.fspath(folder)).expanduser()
     if not p.is_dir():
         raise InputFileError(f"plan folder {p} does not exist (or is not a folder)")
+    p = p.resolve()  # the plan paths below are made relative to it again by _spec
     files = sorted(f for f in p.iterdir() if f.is_file() and f.suffix.lower() in PLAN_SUFFIXES)
     named = set()
     for f in files:
@@ -905,8 +906,10 @@ def _write_tables(out, outcomes):
     import pandas as pd
     from .io import write_text
     rows = [_summary_row(o) for o in outcomes]
-    write_text(Path(out) / "summary.csv",
-               pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS)).to_csv(index=False))
+    table = pd.DataFrame(rows, columns=list(SUMMARY_COLUMNS))
+    for counted in ("rooms", "doors"):  # whole numbers, empty for plans without a result
+        table[counted] = table[counted].astype("Int64")
+    write_text(Path(out) / "summary.csv", table.to_csv(index=False))
     errs = [{"plan": o.plan_id, "kind": o.error_kind, "message": o.error_message}
             for o in outcomes if o.status in ("failed", "refused")]
     write_text(Path(out) / "errors.csv",

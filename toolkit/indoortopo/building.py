@@ -863,7 +863,12 @@ def _parse(path):
                                 source=str(p))
             problems.extend(Problem("info", f"floor {f.id}", f.reprojected)
                             for f in building.floors if f.reprojected)
-            problems.extend(building.problems())
+            # a floor left out for its own error (missing raster...) is not "unknown" to
+            # the connectors that serve it: that error is already listed
+            skipped = set(ids) - {f.id for f in floors}
+            problems.extend(pr for pr in building.problems()
+                            if not any(pr.message.startswith(f"serves floor {f!r}, which is not")
+                                       for f in skipped))
         except (ArgumentError, FloorplanError) as exc:
             problems.append(Problem("error", "building", str(exc)))
     return building, problems

@@ -19,26 +19,55 @@ _EXTRA_COMMANDS = ("route", "hotspots", "positioning", "guide", "building", "bat
 _READ_HELP = """\
 reading the plan:
   PLAN is a GeoTIFF or any raster GDAL reads (keeps CRS and transform), a PNG,
-  JPEG, BMP or PGM with a world file (.pgw, .jgw, .wld ...), a ROS map_server
-  YAML, or a Moving AI .map grid.  White (grey >= 250 on 8-bit images) is
-  walkable; everything else, and nodata, is blocked."""
+  JPEG, BMP, GIF or PGM with a world file (.pgw, .jgw, .gfw, .wld ...), a ROS
+  map_server YAML, or a Moving AI .map grid.  White (grey >= 250 on 8-bit
+  images, >= 64250 on 16-bit, nonzero on 0/1 masks) is walkable; everything
+  else, and nodata, is blocked.  A plan without a CRS gets a local frame, or
+  the CRS of --crs."""
 
 
-def _reading_options(p):
+class _Formatter(argparse.HelpFormatter):
+    """Shows ``--from X Y`` for options that take a fixed list of words (metavar "X Y")."""
+
+    def _format_args(self, action, default_metavar):
+        if action.nargs == "*" and isinstance(action.metavar, str) and " " in action.metavar:
+            return action.metavar
+        return super()._format_args(action, default_metavar)
+
+
+class _RawFormatter(_Formatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser (and sub-parsers) with :class:`_Formatter`."""
+
+    def __init__(self, *args, formatter_class=None, **kwargs):
+        if formatter_class is argparse.RawDescriptionHelpFormatter:
+            formatter_class = _RawFormatter
+        super().__init__(*args, formatter_class=formatter_class or _Formatter, **kwargs)
+
+
+def _reading_options(p, *, crs=True):
     g = p.add_argument_group("reading options")
     g.add_argument("--band", type=int, metavar="N",
                    help="raster band to read (1-based); needed for rasters with 5+ bands")
     g.add_argument("--free-threshold", type=float, metavar="T",
-                   help="grey value at or above which a pixel is walkable (default 250 on 8-bit data)")
+                   help="grey value at or above which a pixel is walkable (default 250 on 8-bit "
+                        "data, 64250 on 16-bit data; 0/1 masks: nonzero is walkable)")
     g.add_argument("--invert", action="store_true",
                    help="swap walkable and blocked (for plans drawn white on black)")
     g.add_argument("--pixel-size", type=float, metavar="METRES",
                    help="metres per pixel, for plans without georeferencing (otherwise pixel units)")
+    if crs:
+        g.add_argument("--crs", metavar="EPSG:XXXX",
+                       help="CRS of a plan that has none (e.g. a PNG with a world file but no "
+                            ".prj); default: a local frame ('Local floorplan frame')")
     g.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
 
 
 def _parser():
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="indoortopo",
         description="Indoor topology from floorplan rasters: rooms, doors and the room graph, "
                     "from the contraction pyramid of the walkable space.",
@@ -58,7 +87,9 @@ def _parser():
         formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("plan", metavar="PLAN", help="floorplan raster")
     r.add_argument("-o", "--output", required=True, metavar="OUT",
-                   help="output .gpkg, .shp or folder")
+                   help="output .gpkg (layers rooms, doors, adjacency), a folder (rooms.shp, "
+                        "doors.shp, adjacency.shp) or x.shp, which writes x_rooms.shp, "
+                        "x_doors.shp and x_adjacency.shp (a shapefile holds one layer)")
     r.add_argument("--labels", metavar="LABELS.tif", help="also write the room label raster (uint32, 0 = blocked)")
     r.add_argument("--height", metavar="HEIGHT.tif", help="also write the height map")
     r.add_argument("--degree", metavar="DEGREE.tif", help="also write the degree map")
@@ -140,8 +171,27 @@ class _Reporter:
 
 def _read(args):
     from .io import read_floorplan
-    return read_floorplan(args.plan, band=args.band, free_threshold=args.free_threshold,
+    plan = read_floorplan(args.plan, band=args.band, free_threshold=args.free_threshold,
                           invert=args.invert, pixel_size=args.pixel_size)
+    if getattr(args, "crs", None):
+        from .io import with_crs
+        plan = with_crs(plan, args.crs, option="--crs")
+    return plan
+
+
+def _say_shapefiles(output, layers, progress):
+    """Say which files ``-o x.shp`` writes (one shapefile per layer, named x_<layer>.shp)."""
+    p = Path(output)
+    if p.suffix.lower() == ".shp":
+        names = ", ".join(f"{p.stem}_{key}.shp" for key in layers)
+        progress(0.99, f"-o {output}: a shapefile holds one layer, so this writes {names} "
+                       f"in {p.parent}")
+
+
+def _raster_crs(plan):
+    """The CRS of the rasters written beside the layers: the plan's, or the same local frame."""
+    from .vector import local_crs
+    return local_crs(plan.crs, plan.transform)
 
 
 def _rooms(args, progress):
@@ -160,8 +210,9 @@ def _rooms(args, progress):
     plan = _read(args)
     result = rooms_job(plan, method=args.method, openings=args.openings, furniture=args.furniture,
                        progress=progress)
+    _say_shapefiles(args.output, result.layers, progress)
     written = io.write_layers(args.output, result.layers)
-    t, crs = plan.transform, plan.crs
+    t, crs = plan.transform, _raster_crs(plan)
     if "labels" in rasters:
         written.append(io.write_raster(rasters["labels"], result.rooms.labels.astype("uint32"),
                                        transform=t, crs=crs, nodata=0))
@@ -189,7 +240,7 @@ def _pyramid(args, progress):
     progress(0.0, f"reading {args.plan}")
     plan = _read(args)
     result = pyramid_job(plan, tau=args.tau, progress=progress)
-    t, crs = plan.transform, plan.crs
+    t, crs = plan.transform, _raster_crs(plan)
     written = [io.write_raster(args.output, result.pyramid.height, transform=t, crs=crs)]
     if args.degree:
         written.append(io.write_raster(args.degree, result.pyramid.degree, transform=t, crs=crs))

@@ -56,6 +56,7 @@ from .errors import (
 __all__ = [
     "Floorplan",
     "floorplan_from_array",
+    "with_crs",
     "read_floorplan",
     "existing_path",
     "list_layers",
@@ -87,6 +88,19 @@ MEMORY_LIMIT_ENV = "INDOORTOPO_MEMORY_LIMIT"
 
 # rasterio 1.3's RasterioIOError does not derive from RasterioError.
 _RASTERIO_ERRORS = (RasterioError, RasterioIOError)
+
+
+def _pixels_error(path, exc):
+    """FormatError for a raster whose header opens but whose pixels cannot be read.
+
+    rasterio says only "Read failed. See previous exception for details."; GDAL's
+    own message is the exception's cause.  The header was read, so the pixel data
+    is cut short or damaged: say so.
+    """
+    cause = exc.__cause__ or exc.__context__
+    detail = str(cause) if cause is not None and str(cause) else str(exc)
+    return FormatError(f"cannot read the pixels of {path}: the file is truncated or corrupt "
+                       f"(GDAL: {detail}); copy or export it again")
 
 _SUPPORTED_INPUTS = (
     "GeoTIFF or any other raster GDAL reads, PNG/JPEG/BMP/GIF/PGM (optionally with "
@@ -391,6 +405,58 @@ def _finish(free, valid, invert, *, name, threshold_desc, allow_all_free):
             + ", raise free_threshold=, or the image has no walls"
         )
     return free
+
+
+def with_crs(plan, crs, *, option="crs"):
+    """The plan with ``crs``, for a plan read without one (a world file but no ``.prj``).
+
+    Parameters
+    ----------
+    plan : Floorplan
+        A georeferenced plan (world file or pixel size); not modified.
+    crs : str
+        A projected CRS (``"EPSG:25832"``, WKT...).
+    option : str
+        How the user gave it, for the messages (``"--crs"``, ``"CRS"``).
+
+    Returns
+    -------
+    Floorplan
+        ``plan`` itself when it already has this CRS, else a copy with it.
+
+    Raises
+    ------
+    ArgumentError
+        Not a CRS, a geographic CRS, a plan in another CRS, or a plan in
+        pixel units.
+
+    Examples
+    --------
+    >>> fp = floorplan_from_array(np.ones((2, 2), bool), pixel_size=0.5)
+    >>> with_crs(fp, "EPSG:25832").crs.startswith("PROJCS")
+    True
+    """
+    import dataclasses
+
+    try:
+        given = CRS.from_user_input(crs)
+    except (CRSError, TypeError, ValueError) as exc:
+        raise ArgumentError(f"{option} {crs}: not a coordinate reference system ({exc}); give "
+                            f"e.g. {option} EPSG:25832") from None
+    if given.is_geographic:
+        raise ArgumentError(f"{option} {crs} is geographic (degrees); a floorplan needs a "
+                            "projected CRS in metres, e.g. the building's UTM zone (EPSG:25832)")
+    if plan.crs is not None:
+        have = CRS.from_user_input(plan.crs)
+        if have == given:
+            return plan
+        raise ArgumentError(f"the plan already has a CRS ({have.to_string()}); {option} is for "
+                            "plans without one: leave it out, or reproject the outputs")
+    if plan.transform.is_identity:
+        raise ArgumentError(f"{option} needs a georeferenced plan (a world file, or a pixel "
+                            "size); in pixel units the coordinates are not in any CRS")
+    return dataclasses.replace(plan, crs=given.to_wkt(),
+                               source=f"{plan.source}, CRS {crs} from {option}")
 
 
 def floorplan_from_array(
@@ -799,7 +865,7 @@ def _read_raster(p, band, free_threshold, invert, pixel_size):
             elif any(flags != [MaskFlags.all_valid] for flags in ds.mask_flag_enums):
                 valid = ds.dataset_mask() != 0
         except _RASTERIO_ERRORS as exc:
-            raise FormatError(f"cannot read the pixels of {p} ({exc})") from None
+            raise _pixels_error(p, exc) from None
         driver = ds.driver
 
     channels = list(data)
@@ -896,7 +962,7 @@ def _read_ros_yaml(p, invert):
             data = ds.read()
             palette = _colormap(ds) if ds.count == 1 and ds.colorinterp[0] == ColorInterp.palette else None
         except _RASTERIO_ERRORS as exc:
-            raise FormatError(f"cannot read the pixels of {img} ({exc})") from None
+            raise _pixels_error(img, exc) from None
         dtype = np.dtype(ds.dtypes[0])
     if palette is not None:
         lut = np.zeros((256, 3), dtype=np.float64)

@@ -227,7 +227,7 @@ def _point(value, name):
 
 
 def _fmt(p):
-    return f"({p[0]:.6g}, {p[1]:.6g})"
+    return f"({_validate.coord(p[0])}, {_validate.coord(p[1])})"
 
 
 def _positive(value, name, *, allow_none=True):
@@ -419,8 +419,9 @@ class Router:
         if not (0 <= row < rows and 0 <= col < cols):
             ext = pixel_to_map(self.transform, np.array([[0, 0], [rows, cols]]))
             raise ArgumentError(
-                f"{name} {_fmt((x, y))} is outside the plan (x from {min(ext[:, 0]):.6g} to "
-                f"{max(ext[:, 0]):.6g}, y from {min(ext[:, 1]):.6g} to {max(ext[:, 1]):.6g}); "
+                f"{name} {_fmt((x, y))} is outside the plan (x from {_validate.coord(min(ext[:, 0]))} "
+                f"to {_validate.coord(max(ext[:, 0]))}, y from {_validate.coord(min(ext[:, 1]))} "
+                f"to {_validate.coord(max(ext[:, 1]))}); "
                 "give a point on the floorplan, in the plan's CRS")
         r, c = int(row), int(col)
         free = self.pyramid.free

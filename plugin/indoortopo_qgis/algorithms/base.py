@@ -7,6 +7,7 @@ from qgis.core import (
     QgsProcessingException,
     QgsProcessingParameterBand,
     QgsProcessingParameterBoolean,
+    QgsProcessingParameterCrs,
     QgsProcessingParameterNumber,
     QgsProcessingParameterRasterLayer,
 )
@@ -22,7 +23,9 @@ FLOORPLAN_HELP = (
     "(default 250 for 8-bit, 64250 for 16-bit; 0/1 masks: 1 is free) are walkable. "
     "<i>Invert</i> swaps walkable and blocked (dark floor on light walls). <i>Band</i> picks "
     "one band of a multi-band raster. <i>Pixel size</i> gives map units per pixel for a "
-    "raster without georeferencing (a scanned plan).</p>"
+    "raster without georeferencing (a scanned plan). <i>CRS</i> gives a raster without a CRS "
+    "(a PNG with a world file but no .prj) its projected CRS; without it such outputs are in a "
+    "local frame.</p>"
 )
 
 
@@ -96,6 +99,7 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
     FREE_THRESHOLD = "FREE_THRESHOLD"
     INVERT = "INVERT"
     PIXEL_SIZE = "PIXEL_SIZE"
+    CRS = "CRS"
 
     #: Share of the progress bar the toolkit job gets; writing outputs gets the rest.
     JOB_SHARE = 85.0
@@ -118,6 +122,9 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterNumber(
             self.PIXEL_SIZE, "Pixel size in map units (only for rasters without georeferencing)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
+        self.addParameter(QgsProcessingParameterCrs(
+            self.CRS, "CRS of a raster that has none (e.g. a PNG with a world file, no .prj)",
+            optional=True))
         self.initOutputs()
 
     def readPlan(self, parameters, context, feedback):  # noqa: N802
@@ -142,6 +149,8 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
         with adapter.toolkit_errors():
             plan = adapter.floorplan_from_layer(layer, band=band, free_threshold=threshold,
                                                 invert=invert, pixel_size=pixel_size)
+            if self._optional(parameters, self.CRS) is not None:
+                plan = adapter.assign_crs(plan, self.parameterAsCrs(parameters, self.CRS, context))
         feedback.pushInfo(f"Floorplan: {plan!r}")
         self._input_layer = layer
         return plan

@@ -64,10 +64,13 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             defaultValue=True))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
+        # secondary outputs: optional (qgis_process runs without them), made by default in the GUI
         self.addParameter(QgsProcessingParameterFeatureSink(
-            self.DOORS, "Doors", QgsProcessing.TypeVectorLine))
+            self.DOORS, "Doors", QgsProcessing.TypeVectorLine, optional=True,
+            createByDefault=True))
         self.addParameter(QgsProcessingParameterFeatureSink(
-            self.ADJACENCY, "Room adjacency", QgsProcessing.TypeVectorLine))
+            self.ADJACENCY, "Room adjacency", QgsProcessing.TypeVectorLine, optional=True,
+            createByDefault=True))
         self.addParameter(QgsProcessingParameterRasterDestination(
             self.LABELS, "Room labels raster", optional=True, createByDefault=False))
         self.addOutput(QgsProcessingOutputNumber(self.ROOM_COUNT, "Number of rooms"))
@@ -96,6 +99,8 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             (self.ADJACENCY, "adjacency", QgsWkbTypes.LineString),
         )
         for i, (key, layer_name, wkb) in enumerate(specs):
+            if key != self.ROOMS and self._optional(parameters, key) is None:
+                continue  # not asked for
             feedback.setProgressText(f"writing {layer_name}")
             dest, _ = self.writeSink(key, layers[layer_name], wkb, crs, parameters, context,
                                      feedback, style=layer_name)

@@ -80,7 +80,7 @@ from shapely.geometry import Point
 
 from .. import __version__ as _indoortopo_version
 from .. import io
-from .._validate import Progress, choice
+from .._validate import Progress, choice, coord
 from ..errors import ArgumentError, FormatError
 from ._features import CLASSIFIER_NAMES, CLASSIFIERS, SCALINGS, RSSIFeatures, check_classifier, make_pipeline
 
@@ -749,8 +749,9 @@ def label_fingerprints(fingerprints, rooms):
         b = rooms.rooms.total_bounds
         raise FormatError(
             f"none of the {len(fp)} fingerprints lies in a room of {rooms.source} (rooms span "
-            f"x {b[0]:.6g}..{b[2]:.6g}, y {b[1]:.6g}..{b[3]:.6g}; points x {fp.xy[:, 0].min():.6g}.."
-            f"{fp.xy[:, 0].max():.6g}, y {fp.xy[:, 1].min():.6g}..{fp.xy[:, 1].max():.6g}); "
+            f"x {coord(b[0])}..{coord(b[2])}, y {coord(b[1])}..{coord(b[3])}; points x "
+            f"{coord(fp.xy[:, 0].min())}..{coord(fp.xy[:, 0].max())}, y "
+            f"{coord(fp.xy[:, 1].min())}..{coord(fp.xy[:, 1].max())}); "
             "check the CRS and the coordinate fields")
     out = fp.subset(~inside)
     if len(out):

@@ -41,7 +41,7 @@ import pandas as pd
 import geopandas as gpd
 from shapely.geometry import Point
 
-from .._validate import Progress
+from .._validate import Progress, coord
 from ..errors import ArgumentError
 from ..io import Floorplan
 from ..vector import local_crs, pixel_to_map
@@ -369,7 +369,7 @@ def simulate_survey(plan, *, rooms=None, access_points=None, n_access_points=Non
         outside = ((ap_rc < 0) | (ap_rc >= np.array(plan.shape))).any(axis=1)
         if outside.any():
             bad = xy[outside][0]
-            raise ArgumentError(f"access point {int(np.flatnonzero(outside)[0]) + 1} at ({bad[0]:.6g}, {bad[1]:.6g}) "
+            raise ArgumentError(f"access point {int(np.flatnonzero(outside)[0]) + 1} at ({coord(bad[0])}, {coord(bad[1])}) "
                                 "is outside the plan; give positions in the plan's CRS")
         r, c = np.floor(ap_rc).astype(int).T
         ap_rooms = rooms.labels[r, c].astype(np.int64)
