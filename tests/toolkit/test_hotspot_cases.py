@@ -223,3 +223,17 @@ def test_report_quotes_the_p_value_its_table_shows(floor, one_hot):
         table = g.table()
         assert table.loc[0, "p"] == pytest.approx(expected)
         assert table.loc[0, "p_values"] == kind
+
+
+@pytest.mark.parametrize("p", [0.01234, 0.0004567, 0.5])
+def test_quoted_p_has_the_tables_digits(floor, one_hot, p):
+    import dataclasses
+
+    layers, _ = floor
+    g = dataclasses.replace(stats.hotspots(layers, one_hot[2]).global_stats, moran_p_norm=p)
+    text = g.interpretation()[0]
+    value = re.search(r"two-sided normal p = ([0-9.e-]+)\)", text).group(1)
+    table = report._global_table(g)
+    row = table.split("Moran&#x27;s I")[1].split("</tr>")[0]
+    assert f">{value}</td>" in row, (value, row)
+    assert value == {0.01234: "0.012", 0.0004567: "0.000457", 0.5: "0.500"}[p]
