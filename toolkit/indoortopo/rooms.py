@@ -214,6 +214,8 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
             tree = component_tree(pyramid)
         room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
         r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
+    own = own or r.labels is not tree.basins  # never write into the caller's tree
+    r = _straighten_doorways(r, pyramid.free, in_place=own)
     if furniture:
         from ._furniture import assign_furniture
 
@@ -222,6 +224,16 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         if added.any():
             r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
+
+
+def _straighten_doorways(r, free, *, in_place):
+    """``r`` with the rooms' border in every doorway along the door line (see :mod:`indoortopo._doorways`)."""
+    from ._doorways import straighten
+
+    labels, gain, doors = straighten(r.labels, free, r.doors, r.count, in_place=in_place)
+    if doors is r.doors:
+        return r
+    return replace(r, labels=labels, area=r.area + gain, walkable=r.walkable + gain, doors=doors)
 
 
 def _default_steps(openings, furniture, scaled):

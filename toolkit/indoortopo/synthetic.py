@@ -61,6 +61,12 @@ class SyntheticPlan:
     door_labels : numpy.ndarray of int64, shape (d, 2)
         The two regions each door joins: ``(label the door pixels carry,
         label on the other side)``.
+    door_lines : numpy.ndarray of float64, shape (d, 2, 2)
+        The true door line of each door: two (row, col) points in continuous
+        pixel coordinates (pixel ``(r, c)`` covers ``[r, r + 1) x [c, c + 1)``,
+        as :attr:`indoortopo.rooms.Doors.ends`), from one wall end of the
+        opening straight across to the other, halfway through the wall.
+        Its length is the door's width in pixels.
     pixel_size : float
         Metres per pixel.
     seed : int
@@ -78,6 +84,7 @@ class SyntheticPlan:
     door_labels: np.ndarray
     pixel_size: float
     seed: int
+    door_lines: np.ndarray
 
     @property
     def n_rooms(self):
@@ -624,13 +631,14 @@ def office_floor(
     widths = np.maximum(
         1, np.rint(door_width * rng.uniform(1 - _DOOR_SPREAD, 1 + _DOOR_SPREAD, 2 * n_rooms) / pixel_size)
     ).astype(np.int64)
-    doors, door_labels = [], []
+    doors, door_labels, along = [], [], []
     room_doors = [[] for _ in range(n_rooms)]
     for i, ifs in enumerate(b.corr_ifaces):
         iface = ifs[int(rng.integers(len(ifs)))]
         rect = _door_rect(iface, int(widths[i]), margin, rng)
         other = iface[0] if iface[1] == i else iface[1]
         doors.append(rect)
+        along.append(iface[2] == "h")
         door_labels.append((i + 1, lab(other)))
         room_doors[i].append(rect)
     adjacent = [[] for _ in range(n_rooms)]
@@ -648,6 +656,7 @@ def office_floor(
         a, d = b.neighbours[k][:2]
         rect = _door_rect(b.neighbours[k], int(widths[n_rooms + i]), margin, rng)
         doors.append(rect)
+        along.append(b.neighbours[k][2] == "h")
         door_labels.append((min(a, d) + 1, max(a, d) + 1))
         room_doors[a].append(rect)
         room_doors[d].append(rect)
@@ -671,16 +680,34 @@ def office_floor(
 
     doors = np.array(doors, dtype=np.int64).reshape(-1, 4)
     door_labels = np.array(door_labels, dtype=np.int64).reshape(-1, 2)
+    along = np.array(along, dtype=bool)
     if flip:
         labels = np.ascontiguousarray(labels.T)
         doors = doors[:, [1, 0, 3, 2]]
+        along = ~along
     kinds = ("room",) * n_rooms + ("corridor",) * len(b.corridors)
-    return _plan(labels, kinds, doors, door_labels, pixel_size, seed)
+    return _plan(labels, kinds, doors, door_labels, pixel_size, seed, along)
 
 
-def _plan(labels, kinds, doors, door_labels, pixel_size, seed):
+def _door_lines(doors, along):
+    """True door lines (d, 2, 2) of openings ``doors`` (d, 4) through walls.
+
+    ``along[i]`` is True when door ``i``'s wall runs along the columns (the
+    opening spans columns ``col0 .. col1`` and the wall rows ``row0 .. row1``),
+    False when it runs along the rows.  The line crosses the opening halfway
+    through the wall, from edge to edge of the opening's pixels.
+    """
+    r0, c0, r1, c1 = (doors[:, k].astype(np.float64) for k in range(4))
+    mid_r, mid_c = (r0 + r1 + 1) / 2, (c0 + c1 + 1) / 2
+    start = np.stack([np.where(along, mid_r, r0), np.where(along, c0, mid_c)], axis=1)
+    stop = np.stack([np.where(along, mid_r, r1 + 1), np.where(along, c1 + 1, mid_c)], axis=1)
+    return np.stack([start, stop], axis=1).reshape(-1, 2, 2)
+
+
+def _plan(labels, kinds, doors, door_labels, pixel_size, seed, along):
     free = labels > 0
-    for a in (free, labels, doors, door_labels):
+    door_lines = _door_lines(doors, np.asarray(along, dtype=bool).reshape(-1))
+    for a in (free, labels, doors, door_labels, door_lines):
         a.flags.writeable = False
     return SyntheticPlan(
         free=free,
@@ -690,6 +717,7 @@ def _plan(labels, kinds, doors, door_labels, pixel_size, seed):
         door_labels=door_labels,
         pixel_size=float(pixel_size),
         seed=int(seed),
+        door_lines=door_lines,
     )
 
 
@@ -735,6 +763,8 @@ def two_rooms_and_door(*, room=(20, 30), wall=2, door=4):
     0000000000000
     >>> plan.doors.tolist(), plan.door_labels.tolist()
     ([[2, 6, 3, 6]], [[1, 2]])
+    >>> plan.door_lines.tolist()  # from row 2 to row 4, halfway through column 6
+    [[[2.0, 6.5], [4.0, 6.5]]]
     """
     rr, rc = _check_pair("room", room, lambda n, v: _check_int(n, v, low=1))
     wall = _check_int("wall", wall, low=1)
@@ -747,7 +777,7 @@ def two_rooms_and_door(*, room=(20, 30), wall=2, door=4):
     d0 = wall + (rr - door) // 2
     labels[d0 : d0 + door, wall + rc : 2 * wall + rc] = 1
     doors = np.array([[d0, wall + rc, d0 + door - 1, 2 * wall + rc - 1]], dtype=np.int64)
-    return _plan(labels, ("room", "room"), doors, np.array([[1, 2]], dtype=np.int64), 1.0, 0)
+    return _plan(labels, ("room", "room"), doors, np.array([[1, 2]], dtype=np.int64), 1.0, 0, [False])
 
 
 def corridor_loop(*, n_corridors=2, room=(30, 20), corridor=6, length=40, wall=2, door=None):
@@ -839,6 +869,7 @@ def corridor_loop(*, n_corridors=2, room=(30, 20), corridor=6, length=40, wall=2
         np.array(door_labels, dtype=np.int64),
         1.0,
         0,
+        [False] * len(doors),
     )
 
 
