@@ -31,15 +31,211 @@ found again.
 import numba as nb
 import numpy as np
 
+from ._kernels import _chord, _ray_exit
+
 __all__ = []
 
 _jit = nb.njit(cache=True, nogil=True)
+_pjit = nb.njit(cache=True, nogil=True, parallel=True)
+
+#: A door line must have free space on both sides, this many times its length
+#: deep from its midpoint (a chord across a room's corner has half its length).
+DEEP = 0.6
+#: A door line ends in walls: this many pixels blocked on past each end (not a speck).
+SOLID = 3
+#: The door line is moved across itself to the middle of the lines through the
+#: opening at most this much longer (pixels): halfway through the wall.
+CENTRE_TOL = 0.5
 
 
 @_jit
-def _flood(labels, free, r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc, length, radius,
+def _deep(fp, y, x, th, t1, t2, w):
+    """The chord through (y, x) at angle ``th`` (half-lengths t1, t2) has space ``DEEP * w`` on both sides."""
+    uy, ux = np.sin(th), np.cos(th)
+    my, mx = y + (t1 - t2) / 2 * uy, x + (t1 - t2) / 2 * ux
+    lim = DEEP * w
+    return _ray_exit(fp, my, mx, -ux, uy, lim) >= lim and _ray_exit(fp, my, mx, ux, -uy, lim) >= lim
+
+
+@_jit
+def _solid(fp, y, x, uy, ux, t):
+    """``SOLID`` points one pixel apart past distance ``t`` along the ray from (y, x) are blocked."""
+    rows, cols = fp.shape
+    for k in range(SOLID):
+        r = int(np.floor(y + (t + 0.5 + k) * uy)) + 1
+        c = int(np.floor(x + (t + 0.5 + k) * ux)) + 1
+        if 0 <= r < rows and 0 <= c < cols and fp[r, c]:
+            return False
+    return True
+
+
+@_jit
+def _door_chord(fp, y, x, th, best, strict):
+    """Length and half-lengths of the chord through (y, x) at ``th`` if shorter than ``best`` and a door.
+
+    A door chord (with ``strict``) ends in solid walls (:func:`_solid`) and
+    has deep space on both sides (:func:`_deep`).  Returns ``best`` as the
+    length otherwise.
+    """
+    w, t1, t2 = _chord(fp, y, x, th, best - 1e-9)
+    if w >= best - 1e-9:
+        return best, 0.0, 0.0
+    if strict:
+        uy, ux = np.sin(th), np.cos(th)
+        if not (_solid(fp, y, x, uy, ux, t1) and _solid(fp, y, x, -uy, -ux, t2)
+                and _deep(fp, y, x, th, t1, t2, w)):
+            return best, 0.0, 0.0
+    return w, t1, t2
+
+
+@_jit
+def _ridge(hp, y, x):
+    """Pixel (y, x) of padded heights is a ridge: higher than a neighbour and not lower than the opposite one."""
+    h = hp[y, x]
+    if h == 0:
+        return False
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        a, b = hp[y - dy, x - dx], hp[y + dy, x + dx]
+        if h >= a and h >= b and (h > a or h > b):
+            return True
+    return False
+
+
+@_jit
+def _shortest(fp, y, x, nangles, best, arg_y, arg_x, ang, strict):
+    """The shortest door chord through (y, x) over ``nangles`` directions, if shorter than ``best``."""
+    step = np.pi / nangles
+    for k in range(nangles):
+        th = step * k
+        w, _, _ = _door_chord(fp, y, x, th, best, strict)
+        if w < best:
+            best, arg_y, arg_x, ang = w, y, x, th
+    return best, arg_y, arg_x, ang
+
+
+@_jit
+def _short_at(fp, my, mx, ux, uy, off, th, w):
+    """The chord at ``th`` through the point ``off`` across from (my, mx) is free and at most ``CENTRE_TOL`` longer."""
+    qy, qx = my - off * ux, mx + off * uy
+    if not fp[int(np.floor(qy)) + 1, int(np.floor(qx)) + 1]:
+        return False
+    return _chord(fp, qy, qx, th, w + CENTRE_TOL + 1e-9)[0] <= w + CENTRE_TOL
+
+
+@_jit
+def _centred(fp, y, x, th, w):
+    """The midpoint of the chord through (y, x) at ``th``, moved across to the middle of those as short.
+
+    The chords are tried half a pixel apart until one is longer, and the
+    last step is halved eight times on each side; the middle is rounded to
+    1/16 pixel.
+    """
+    uy, ux = np.sin(th), np.cos(th)
+    _, t1, t2 = _chord(fp, y, x, th, 1e300)
+    my, mx = y + (t1 - t2) / 2 * uy, x + (t1 - t2) / 2 * ux
+    lo = hi = 0.0
+    for sign in (1.0, -1.0):
+        good = 0.0
+        while abs(good) <= w + 1 and _short_at(fp, my, mx, ux, uy, good + sign * 0.5, th, w):
+            good += sign * 0.5
+        bad = good + sign * 0.5
+        for _ in range(8):
+            half = (good + bad) / 2
+            if _short_at(fp, my, mx, ux, uy, half, th, w):
+                good = half
+            else:
+                bad = half
+        if sign > 0:
+            hi = good
+        else:
+            lo = good
+    off = np.round((lo + hi) * 8) / 16  # to 1/16 pixel: a wall's middle is on the grid
+    if _short_at(fp, my, mx, ux, uy, off, th, w):
+        return my - off * ux, mx + off * uy
+    return my, mx
+
+
+@_pjit
+def door_lines(fp, hp, cy, cx, start, box, nangles):
+    """The door line of every door: the shortest chord of the free space across its opening.
+
+    Parameters
+    ----------
+    fp : ndarray of uint8, shape (rows + 2, cols + 2)
+        Padded free mask the chords are measured on.
+    hp : ndarray, shape (rows + 2, cols + 2)
+        Padded heights of the plan that was segmented.
+    cy, cx : ndarray of float64
+        Candidate points of door ``d``: ``cy[start[d]:start[d + 1]]``, ... (the
+        pixel centres of its saddle).
+    start : ndarray of int64, shape (d + 1,)
+    box : ndarray of int64, shape (d, 4)
+        Rows and columns ``row0, col0, row1, col1`` (inclusive) around the
+        door's pixels whose ridge pixels (:func:`_ridge`) are candidates too;
+        ``row1 < row0`` for none.
+    nangles : int
+        Directions tried in [0, pi) before the best is refined to 1/16 step.
+
+    Returns
+    -------
+    ndarray of float64, shape (d, 2, 2)
+        Ends (row, col) of each line, zeros where no chord was found.
+
+    Notes
+    -----
+    A chord is a segment of free space through a candidate whose ends touch
+    blocked pixels; it counts only when both ends go on into solid wall
+    (``SOLID`` pixels, not a speck) and with free space ``DEEP`` times its
+    length deep on both sides of its midpoint (not the cut across a room's
+    corner); when no chord does, the shortest through the saddle is taken.
+    The shortest runs across the opening from wall end to wall end; it is
+    moved along its normal to the middle of the parallel chords at most
+    ``CENTRE_TOL`` longer, which is halfway through the wall.  The watershed
+    border of a door often runs beside the opening, so its saddle pixels
+    alone may miss it; the ridge pixels of the heights around the border
+    include the middle of the opening.  Doors are done in parallel.
+    """
+    nd = start.shape[0] - 1
+    step = np.pi / nangles
+    ends = np.zeros((nd, 2, 2))
+    for d in nb.prange(nd):
+        best, arg_y, arg_x, ang = 1e300, -1.0, -1.0, 0.0
+        for j in range(start[d], start[d + 1]):
+            best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, True)
+        for y in range(box[d, 0], box[d, 2] + 1):
+            for x in range(box[d, 1], box[d, 3] + 1):
+                if _ridge(hp, y + 1, x + 1):
+                    best, arg_y, arg_x, ang = _shortest(fp, y + 0.5, x + 0.5, nangles, best, arg_y, arg_x,
+                                                        ang, True)
+        strict = arg_y >= 0
+        if not strict:  # no chord ends in walls with space on both sides: the saddle's shortest
+            for j in range(start[d], start[d + 1]):
+                best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, False)
+        if arg_y < 0:
+            continue
+        bw, th = best, ang
+        for k in range(-16, 17):
+            t = ang + step * k / 16.0
+            w, _, _ = _door_chord(fp, arg_y, arg_x, t, bw, strict)
+            if w < bw:
+                bw, th = w, t
+        qy, qx = _centred(fp, arg_y, arg_x, th, bw)
+        _, t1, t2 = _chord(fp, qy, qx, th, 1e300)
+        uy, ux = np.sin(th), np.cos(th)
+        ends[d, 0, 0] = qy - t2 * uy
+        ends[d, 0, 1] = qx - t2 * ux
+        ends[d, 1, 0] = qy + t1 * uy
+        ends[d, 1, 1] = qx + t1 * ux
+    return ends
+
+
+@_jit
+def _flood(labels, free, hp, top, r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc, length, radius,
            wrong, positive):
-    """Pixels of room ``wrong`` on one side of the door line joined to it: their count, or -1 past ``radius``.
+    """Pixels of room ``wrong`` on one side of the door line joined to it: their count.
+
+    -1 when they reach past ``radius`` or above height ``top`` (padded
+    heights ``hp``): then the room really extends there.
 
     The pixels are left in ``qr, qc``; ``seen`` (the window at ``r0, c0``)
     marks those visited.
@@ -63,7 +259,7 @@ def _flood(labels, free, r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc, l
     while head < n:
         y, x = qr[head], qc[head]
         head += 1
-        if (y + 0.5 - mr) ** 2 + (x + 0.5 - mc) ** 2 > radius * radius:
+        if (y + 0.5 - mr) ** 2 + (x + 0.5 - mc) ** 2 > radius * radius or hp[y + 1, x + 1] > top:
             return -1
         for dy in range(-1, 2):
             for dx in range(-1, 2):
@@ -93,7 +289,53 @@ def _window(shape, mr, mc, radius):
 
 
 @_jit
-def _straighten(labels, free, ends, room_a, room_b, gain, changed):
+def _count(mark, value, comp, q):
+    """Number of 8-connected pieces of ``mark == value`` (``comp`` and ``q``: scratch of its size)."""
+    h, w = mark.shape
+    comp[:] = 0
+    k = 0
+    for r in range(h):
+        for c in range(w):
+            if mark[r, c] != value or comp[r, c]:
+                continue
+            k += 1
+            comp[r, c] = 1
+            q[0] = r * w + c
+            n, head = 1, 0
+            while head < n:
+                y, x = divmod(q[head], w)
+                head += 1
+                for yy in range(max(0, y - 1), min(h, y + 2)):
+                    for xx in range(max(0, x - 1), min(w, x + 2)):
+                        if mark[yy, xx] == value and not comp[yy, xx]:
+                            comp[yy, xx] = 1
+                            q[n] = yy * w + xx
+                            n += 1
+    return k
+
+
+@_jit
+def _keeps_pieces(labels, r0, c0, r1, c1, qr, qc, n, wrong, right):
+    """Moving pixels ``qr, qc`` (n) from room ``wrong`` to ``right`` splits neither and leaves no island.
+
+    Checked in the window: ``wrong`` keeps its number of pieces there and
+    ``right`` gains none.
+    """
+    mark = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    for y in range(r0, r1):
+        for x in range(c0, c1):
+            lab = labels[y, x]
+            mark[y - r0, x - c0] = 1 if lab == wrong else 2 if lab == right else 0
+    comp = np.zeros(mark.shape, dtype=np.uint8)
+    q = np.empty(mark.size, dtype=np.int64)
+    k_wrong, k_right = _count(mark, 1, comp, q), _count(mark, 2, comp, q)
+    for j in range(n):
+        mark[qr[j] - r0, qc[j] - c0] = 2
+    return _count(mark, 1, comp, q) == k_wrong and _count(mark, 2, comp, q) <= k_right
+
+
+@_jit
+def _straighten(labels, free, hp, ends, room_a, room_b, clearance, gain, changed):
     """Relabel every door's doorway by the side of its line, in place (see the module notes)."""
     for d in range(ends.shape[0]):
         ar, ac = ends[d, 0, 0], ends[d, 0, 1]
@@ -138,9 +380,9 @@ def _straighten(labels, free, ends, room_a, room_b, gain, changed):
         qc = np.empty(seen.size, dtype=np.int64)
         for positive in (True, False):
             right, wrong = (pos_room, neg_room) if positive else (neg_room, pos_room)
-            n = _flood(labels, free, r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc,
+            n = _flood(labels, free, hp, clearance[d], r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc,
                        length, radius, wrong, positive)
-            if n <= 0:
+            if n <= 0 or not _keeps_pieces(labels, r0, c0, r1, c1, qr, qc, n, wrong, right):
                 continue
             for j in range(n):
                 labels[qr[j], qc[j]] = right
@@ -185,7 +427,7 @@ def _border(labels, ends, room_a, room_b, which, start, out):
     return count
 
 
-def straighten(labels, free, doors, count, *, in_place=False):
+def straighten(labels, free, heights, doors, count, *, in_place=False):
     """Room labels with every door's doorway split along its door line (see the module notes).
 
     Parameters
@@ -193,6 +435,9 @@ def straighten(labels, free, doors, count, *, in_place=False):
     labels : ndarray of int32, shape (rows, cols)
         Room labels 1..n of the free pixels, 0 elsewhere.
     free : ndarray of bool, shape (rows, cols)
+    heights : ndarray, shape (rows + 2, cols + 2)
+        Padded heights of the segmented plan (``Pyramid._padded``); no pixel
+        above a door's clearance moves (the kernels stay in their rooms).
     doors : indoortopo.rooms.Doors
         The doors of ``labels``.
     count : int
@@ -212,8 +457,9 @@ def straighten(labels, free, doors, count, *, in_place=False):
 
     Examples
     --------
-    The paper method splits a five pixels wide door in a wall two pixels
-    thick diagonally; along the door line, the border runs straight down:
+    The watershed splits a door five pixels wide in a wall two pixels thick
+    (columns 9 and 10) diagonally; the door line runs down the wall's
+    middle, and so does the border:
 
     >>> import numpy as np
     >>> from indoortopo import synthetic
@@ -221,15 +467,17 @@ def straighten(labels, free, doors, count, *, in_place=False):
     >>> plan = synthetic.two_rooms_and_door(room=(9, 7), wall=2, door=5)
     >>> rooms = segment_rooms(plan.free, method="paper")
     >>> rooms.doors.ends.tolist()
-    [[[4.0, 9.5], [9.0, 9.5]]]
+    [[[4.0, 10.0], [9.0, 10.0]]]
     >>> print("\\n".join("".join(str(v) for v in row[6:14]) for row in rooms.labels[3:10]))
     11100222
-    11122222
-    11122222
-    11122222
-    11122222
-    11122222
+    11112222
+    11112222
+    11112222
+    11112222
+    11112222
     11100222
+    >>> rooms.area.tolist()
+    [68, 68]
     """
     gain = np.zeros(count, dtype=np.int64)
     if doors.count == 0:
@@ -237,10 +485,23 @@ def straighten(labels, free, doors, count, *, in_place=False):
     out = labels if in_place else labels.copy()
     changed = np.zeros(doors.count, dtype=np.bool_)
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    _straighten(out, free, doors.ends, doors.room_a, doors.room_b, gain, changed)
+    _straighten(out, free, heights, doors.ends, doors.room_a, doors.room_b, doors.clearance, gain, changed)
     if not changed.any():
         return labels, gain, doors
     return out, gain, _with_pixels(out, doors, np.flatnonzero(changed))
+
+
+def _borders(labels, px, a, b):
+    """Whether each pixel ``px`` (m, 2) is in room ``a`` or ``b`` and has an 8-neighbour in the other."""
+    lab = np.pad(labels, 1)
+    r, c = px[:, 0] + 1, px[:, 1] + 1
+    own = lab[r, c]
+    other = np.where(own == a, b, a)
+    near = np.zeros(len(px), dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            near |= lab[r + dr, c + dc] == other
+    return ((own == a) | (own == b)) & near
 
 
 def _with_pixels(labels, doors, which):
@@ -254,7 +515,7 @@ def _with_pixels(labels, doors, which):
     new = np.empty(int(count.sum()), dtype=np.int64)
     _border(labels, doors.ends, doors.room_a, doors.room_b, which, start, new)
     new_door = np.repeat(which, count)
-    # old pixels of the changed doors outside their windows stay door pixels
+    # the other pixels stay door pixels where they still border the door's other room
     px, pd = doors.pixels, doors.pixel_door
     mid = doors.ends.mean(axis=1)
     radius = doors.length_pixels() + 2.0
@@ -265,7 +526,7 @@ def _with_pixels(labels, doors, which):
               & (px[:, 0] < np.ceil(m[:, 0] + radius[pd]) + 2)
               & (px[:, 1] >= np.maximum(0, np.floor(m[:, 1] - radius[pd]) - 1))
               & (px[:, 1] < np.ceil(m[:, 1] + radius[pd]) + 2))
-    keep = ~(hit[pd] & inside)
+    keep = ~(hit[pd] & inside) & _borders(labels, px, doors.room_a[pd], doors.room_b[pd])
     door = np.r_[pd[keep], new_door]
     flat = np.r_[px[keep, 0] * cols + px[keep, 1], new]
     order = np.lexsort((flat, door))

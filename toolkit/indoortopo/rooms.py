@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import _kernels, _methods, _validate
+from . import _doorways, _kernels, _methods, _validate
 from .pyramid import Pyramid, contraction_pyramid
 from .tree import ComponentTree, component_tree
 
@@ -207,7 +207,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         what = "openings" if openings else "furniture"
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
-    r = _with_openings(pyramid, method, options, size) if openings else None
+    r, segmented = _with_openings(pyramid, method, options, size) if openings else (None, pyramid)
     own = r is not None  # labels of the cut plan's own tree, not shared with the caller
     if r is None:
         if tree is None:  # not before the openings: they segment a cut plan with its own tree
@@ -215,7 +215,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
         r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
     own = own or r.labels is not tree.basins  # never write into the caller's tree
-    r = _straighten_doorways(r, pyramid.free, in_place=own)
+    r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=own)
     if furniture:
         from ._furniture import assign_furniture
 
@@ -226,11 +226,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     return r
 
 
-def _straighten_doorways(r, free, *, in_place):
+def _straighten_doorways(r, free, heights, *, in_place):
     """``r`` with the rooms' border in every doorway along the door line (see :mod:`indoortopo._doorways`)."""
-    from ._doorways import straighten
-
-    labels, gain, doors = straighten(r.labels, free, r.doors, r.count, in_place=in_place)
+    labels, gain, doors = _doorways.straighten(r.labels, free, heights, r.doors, r.count, in_place=in_place)
     if doors is r.doors:
         return r
     return replace(r, labels=labels, area=r.area + gain, walkable=r.walkable + gain, doors=doors)
@@ -270,12 +268,15 @@ def _metres(options, method, what):
 
 
 def _with_openings(pyramid, method, options, pixel_size):
-    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`); None if none."""
+    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`), and the cut plan.
+
+    ``(None, pyramid)`` when there are no openings.
+    """
     from . import _openings
 
     cut, chords, blocked = _openings.cut_plan(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:
-        return None
+        return None, pyramid
     rr, cc = _openings.virtual_walls(chords)
     pyr = contraction_pyramid(cut)
     tree = component_tree(pyr)
@@ -287,7 +288,7 @@ def _with_openings(pyramid, method, options, pixel_size):
     _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
     area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
     area = area.astype(np.int64)
-    return replace(r, area=area, walkable=area)
+    return replace(r, area=area, walkable=area), pyr
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
@@ -333,13 +334,30 @@ def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_ma
     order = np.argsort(room, kind="stable")
     bounds = np.r_[0, np.cumsum(np.bincount(room)[1:])].tolist()
     members = [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
-    doors = _doors(tree, lut, n, pyramid._mask if door_mask is None else door_mask)
+    doors = _doors(tree, lut, n, pyramid._mask if door_mask is None else door_mask, pyramid._padded)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(members), doors=doors, method=method,
                  walkable=area)
 
 
-def _doors(tree, lut, n, fp):
+def _ridge_boxes(rows, cols, bounds, clearance, padded_shape):
+    """Per door, the box of its pixels (``rows, cols`` grouped from ``bounds``) grown by 2, clipped.
+
+    A box larger than 64 squares of the door's clearance (a border that
+    wanders) is left empty (``row1 < row0``): its saddle is searched alone.
+    """
+    box = np.stack([np.minimum.reduceat(rows, bounds) - 2, np.minimum.reduceat(cols, bounds) - 2,
+                    np.maximum.reduceat(rows, bounds) + 2, np.maximum.reduceat(cols, bounds) + 2], axis=1)
+    box[:, :2] = np.maximum(box[:, :2], 0)
+    box[:, 2] = np.minimum(box[:, 2], padded_shape[0] - 3)
+    box[:, 3] = np.minimum(box[:, 3], padded_shape[1] - 3)
+    area = (box[:, 2] - box[:, 0] + 1) * (box[:, 3] - box[:, 1] + 1)
+    big = area > np.maximum(1024, 64 * (clearance.astype(np.int64) + 1) ** 2)
+    box[big, 2] = box[big, 0] - 1
+    return box.astype(np.int64)
+
+
+def _doors(tree, lut, n, fp, hp):
     a, b, lvl, p, q, width = tree._pairs
     ra = lut[a].astype(np.int64)
     rb = lut[b].astype(np.int64)
@@ -372,13 +390,16 @@ def _doors(tree, lut, n, fp):
     bounds = np.r_[0, np.cumsum(cnt)[:-1]]
     clearance = np.maximum.reduceat(lv[by_piece], bounds).astype(np.int32)
     center = np.stack([np.bincount(piece, rows, nd) / cnt, np.bincount(piece, cols, nd) / cnt], 1) + 0.5
-    # The door line is the shortest chord of free space through the door's
-    # saddle (its pixels of the highest pass height): wall to wall.
+    # The door line is the shortest chord of free space across the opening,
+    # through the door's saddle (its pixels of the highest pass height) or
+    # a ridge of the heights around its pixels: wall to wall.
     cand = lv == clearance[piece]
     cand = np.flatnonzero(cand)
     cand = cand[np.argsort(piece[cand], kind="stable")]
     cstart = np.r_[0, np.cumsum(np.bincount(piece[cand], minlength=nd))]
-    ends = _kernels.door_lines(fp, rows[cand] + 0.5, cols[cand] + 0.5, cstart, _ANGLES)
+    ends = _doorways.door_lines(fp, hp, rows[cand] + 0.5, cols[cand] + 0.5, cstart,
+                                _ridge_boxes(rows[by_piece], cols[by_piece], bounds, clearance, fp.shape),
+                                _ANGLES)
     pkey = key[by_piece][bounds]
     return Doors(
         room_a=(pkey // (n + 1)).astype(np.int32), room_b=(pkey % (n + 1)).astype(np.int32),
