@@ -146,3 +146,19 @@ def test_straighten_is_idempotent_and_leaves_its_input(free):
     assert gain.sum() == 0
     again, gain2, _ = _doorways.straighten(labels, free, p._padded, doors, before.count)
     assert np.array_equal(again, labels) and not gain2.any()
+
+
+@pytest.mark.parametrize("speck", [(18, 5), (19, 14), (22, 7)], ids=["room", "room, right", "doorway"])
+def test_door_line_ends_in_walls_not_on_a_speck(speck):
+    # the room, wall and corridor of the corner test, the door at cols 6..15, a blocked
+    # speck of one pixel near the opening: the line still runs from jamb to jamb
+    free = np.zeros((42, 40), dtype=bool)
+    free[1:21, 1:21] = True
+    free[25:41, 1:39] = True
+    free[21:25, 6:16] = True
+    free[speck] = False
+    rooms = segment_rooms(free)
+    assert rooms.doors.count == 1
+    (a, b), = rooms.doors.ends
+    assert a[0] == b[0] and sorted([a[1], b[1]]) == [6.0, 16.0]
+    assert 21.0 <= a[0] <= 25.0  # across the wall's thickness
