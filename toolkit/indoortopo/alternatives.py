@@ -889,7 +889,7 @@ def alternatives_job(plan, start, goal, *, k=3, weighting="height", blend=0.5,
     -------
     AlternativesResult
     """
-    router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
+    router, prog = _job_router(plan, progress, "alternatives", weighting=weighting, blend=blend,
                                corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
     prog(0.2, "segmenting rooms and doors")
     router.rooms  # noqa: B018

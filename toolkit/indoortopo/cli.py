@@ -1,7 +1,8 @@
-"""Command line: ``indoortopo rooms|pyramid|evaluate|demo ...`` (also ``python -m indoortopo``)."""
+"""Command line: ``indoortopo rooms|pyramid|evaluate|demo|compile ...`` (also ``python -m indoortopo``)."""
 
 import argparse
 import importlib
+import os
 import sys
 import time
 from pathlib import Path
@@ -124,6 +125,19 @@ def _parser():
     d.add_argument("-o", "--output", default="indoortopo-demo", metavar="FOLDER",
                    help="output folder (created; default ./indoortopo-demo)")
     d.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
+
+    c = sub.add_parser(
+        "compile", help="compile the fast kernels ahead (once per machine; later runs start at once)",
+        description="Compile every numba kernel of indoortopo into numba's on-disk cache, so that "
+                    "the first real command does not wait for it.  Commands compile what they need "
+                    "on first use anyway (and say so); this does it ahead, in parallel worker "
+                    "processes.  Kernels compiled already are skipped.",
+        epilog="The cache is numba's: NUMBA_CACHE_DIR if set, otherwise __pycache__ next to the "
+               "installed sources.  It stays valid until indoortopo or numba is updated.",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    c.add_argument("--processes", "-j", type=int, metavar="N",
+                   help="worker processes compiling at once (default: the number of CPUs)")
+    c.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     return p
 
 
@@ -231,6 +245,25 @@ def _demo(args, progress):
           f"{result.rooms.doors.count} doors, {result.tree.n_nodes} tree nodes; outputs in {out}/")
 
 
+def _compile_command(args, progress):
+    from . import _compile
+    if args.processes is not None and args.processes < 1:
+        raise ArgumentError(f"--processes must be at least 1, got {args.processes}")
+    todo = _compile.cold()
+    total = len(_compile.kernel_names())
+    if not todo:
+        progress(1.0, f"all {total} kernels are compiled already (cache: {_compile.cache_dir()})")
+        return
+    p = args.processes or os.cpu_count() or 1
+    progress(0.0, f"compiling {len(todo)} of {total} kernels in {min(p, len(todo))} processes: "
+                  f"about {_compile.estimate(todo, p):.0f} s")
+    done = _compile.compile_kernels(todo, processes=p, progress=progress)
+    failed = {k: v for k, v in done.items() if isinstance(v, str)}
+    progress(1.0, f"compiled {len(done) - len(failed)} kernels into {_compile.cache_dir()}"
+                  + (f"; {len(failed)} could not be compiled ahead and compile on first use"
+                     if failed else ""))
+
+
 def main(argv=None):
     """Run the command line; returns the exit status (0 ok, 2 bad input, 130 interrupted)."""
     parser = _parser()
@@ -241,7 +274,8 @@ def main(argv=None):
     progress = _Reporter(args.quiet)
     try:
         run = getattr(args, "run", None) or {
-            "rooms": _rooms, "pyramid": _pyramid, "evaluate": _evaluate, "demo": _demo}[args.command]
+            "rooms": _rooms, "pyramid": _pyramid, "evaluate": _evaluate, "demo": _demo,
+            "compile": _compile_command}[args.command]
         run(args, progress)
     except IndoorTopoError as exc:
         print(f"indoortopo {args.command}: error: {exc}", file=sys.stderr)

@@ -11,7 +11,7 @@ which may return ``False`` to cancel (raising
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from . import vector
+from . import _compile, vector
 from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
@@ -118,6 +118,7 @@ def tree_job(plan, *, progress=None):
     """
     _check_plan(plan)
     prog = Progress(progress)
+    _compile.prepare("tree", prog)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
     prog(0.3, "building the component tree")
@@ -140,6 +141,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     """
     _check_plan(plan)
     prog = Progress(progress)
+    _compile.prepare("pyramid", prog)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
     comps = None
@@ -200,6 +202,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     if what:
         _check_needs_pixel_size(method, what)  # before the work, not after the tree
     prog = Progress(progress)
+    _compile.prepare("rooms", prog)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
     if openings:  # the rooms come from the cut plan's tree; the plan's own is built on demand

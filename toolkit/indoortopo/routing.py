@@ -41,6 +41,7 @@ from affine import Affine
 from scipy import ndimage
 from shapely.geometry import LineString
 
+from . import _compile
 from . import _routing_kernels as _rk
 from . import _validate
 from .errors import ArgumentError, FloorplanError
@@ -876,11 +877,15 @@ class RouteResult:
         return profile_table(self.profile, self.route, transform=self.plan.transform)
 
 
-def _job_router(plan, progress, **router_options):
-    """The ``Router`` and the ``Progress`` of a job on ``plan`` (the start of every routing job)."""
+def _job_router(plan, progress, group="route", **router_options):
+    """The ``Router`` and the ``Progress`` of a job on ``plan`` (the start of every routing job).
+
+    ``group`` names the kernels the job needs (see :data:`indoortopo._compile.GROUPS`).
+    """
     if not isinstance(plan, Floorplan):
         raise TypeError(f"plan must be an indoortopo.io.Floorplan, got {type(plan).__name__}")
     prog = _validate.Progress(progress)
+    _compile.prepare(group, prog)
     prog(0.0, "computing heights")
     return Router(plan, **router_options), prog
 

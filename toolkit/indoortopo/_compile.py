@@ -1,0 +1,387 @@
+"""The compiled kernels: which there are, whether they are compiled, and compiling them ahead.
+
+numba compiles a kernel the first time it is called and keeps the machine
+code in its on-disk cache (``NUMBA_CACHE_DIR``, or ``__pycache__`` next to
+the source), so only the first run on a machine waits for it.  This module
+lists every kernel that Python code calls (:data:`KERNELS`, with the one
+signature each is called with), so that
+
+* a job can tell, from the cache's index files alone and without compiling
+  anything, that its kernels are not compiled yet (:func:`cold`), and say so
+  before the wait (:func:`prepare`, called by the jobs);
+* ``indoortopo compile`` (:func:`compile_kernels`) compiles all of them ahead,
+  in parallel worker processes, each kernel on its own, so the first real run
+  finds the cache warm.
+
+A kernel's signature here must be the types it is called with: a call with
+other types compiles a specialisation of its own on first use (nothing
+breaks, it is just not prepared ahead).  ``tests/toolkit/test_compile.py``
+checks that the jobs call every kernel with the listed types.  When you add
+a kernel called from Python, or change the arguments of one, update
+:data:`KERNELS` (and :data:`COST`).
+"""
+
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from .errors import CancelledError
+
+__all__ = ["KERNELS", "GROUPS", "COST", "kernel_names", "cold", "estimate", "compile_kernels",
+           "prepare", "cache_dir", "MESSAGE"]
+
+#: Module -> {kernel: argument types (numba's signature syntax)}; C-contiguous is ``::1``.
+KERNELS = {
+    "_kernels": {
+        "_chessboard_height": "(uint8[:, ::1], int64, int32[:, ::1])",
+        "degree": "(uint8[:, ::1],)",
+        "_ascent": "(int32[:, ::1], uint8[::1], int32[::1])",
+        "_label_kernels": "(int32[:, ::1], uint8[::1], int32[::1], int64[::1])",
+        "_follow_chains": "(uint8[::1], int32[::1], int64, int64)",
+        "_basin_tables": "(int32[:, ::1], int32[:, ::1], int64[::1], int64[:, :, ::1], int64[:, :, ::1],"
+                         " int64[::1], int64[::1])",
+        "basin_boundaries": "(int32[:, ::1], int32[:, ::1], int64[::1])",
+        "_gather_pairs": "(int64[:, :, ::1], int64[::1], int32[::1], int32[::1], int32[::1], int64[::1],"
+                         " int64[::1])",
+        "_merge_tables": "(int64[:, :, ::1],)",
+        "group_pixels": "(int64[::1], int64[::1], int64)",
+        "kruskal": "(int64, int64[::1], int64[::1], int64[::1], int64[::1])",
+        "expand_tree": "(int64[::1], int64[::1], int64, int64[::1])",
+        "accumulate_tree": "(int32[::1], int64[::1], int64[::1], int64[:, ::1], int64[::1], int32[::1],"
+                           " int64[:, ::1])",
+        "reduce_bbox": "(int64[::1], int64[:, ::1], int64)",
+        "door_lines": "(uint8[:, ::1], float64[::1], float64[::1], int64[::1], int64)",
+        "_relabel": "(int32[:, :], int32[::1], int32[:, ::1])",
+    },
+    "_runs": {
+        "_count_runs": "(uint8[::1], uint64[::1], int64, int64, boolean, int64[::1])",
+        "_fill_runs": "(uint8[::1], uint64[::1], int64, int64, boolean, int64[::1], int64[::1], int64[::1])",
+        "_components": "(int64[::1], int64[::1], int64[::1], int64, int64)",
+        "_small_roots": "(int64[::1], boolean[::1], int64, boolean, boolean[::1])",
+        "_paint": "(int64[::1], int64[::1], int64[::1], int64[::1], boolean[::1], boolean[:, ::1])",
+        "_large_at": "(int64[::1], int64[::1], int64[::1], int64[::1], boolean[::1], int64[::1], int64[::1])",
+        "_touching": "(int64[::1], int64[::1], int64[::1], int64[::1], int64, int64, int64[::1], int64[::1])",
+    },
+    "_openings": {
+        "_transpose_words": "(uint8[::1], uint64[::1], int64, int64, uint8[::1], uint64[::1], int64)",
+        "_find_chords": "(uint8[::1], uint64[::1], int64, int64, int64, int64, int64, int64, float64, float64,"
+                        " float64, int64[:, :, ::1], int64[::1])",
+        "_shortest": "(int64[:, ::1], int64)",
+        "fill_from_neighbours": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1])",
+    },
+    "_furniture": {
+        "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64)",
+        "_pieces": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1], int64, int32[::1], int32[::1],"
+                   " int32[::1], int64[::1])",
+        "_paint": "(int32[:, :], int32[::1], int32[::1], int32[::1], int64)",
+    },
+    "_trace": {
+        "trace_rings": "(int32[:, ::1], int64, boolean)",
+    },
+    "_routing_kernels": {
+        "offsets": "(int64,)",
+        "bucket_dijkstra": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, int64, boolean,"
+                           " float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
+        "reset": "(float64[::1], int32[::1], int64, int64)",
+        "trace": "(uint8[::1], int64, int64, int64)",
+    },
+    "_alternatives_kernels": {
+        "search": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, float64, float64, int64,"
+                  " boolean, float64[::1], int32[::1], float64[::1], uint8[::1], float64[::1], float64,"
+                  " float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
+        "path_cost": "(int32[::1], float64[:, ::1], int64, int64[::1])",
+        "plateaus": "(float64[::1], uint8[::1], float64[::1], uint8[::1], int64, int64, int64, float64,"
+                    " int64, int64)",
+        "ellipse": "(float64[::1], float64[::1], int64, int64, float64, float64, uint8[::1])",
+        "penalised_cost": "(int32[::1], float64[:, ::1], int64, int64[::1], float64[::1], int32[::1],"
+                          " float64[::1])",
+    },
+}
+
+_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_trace")
+#: The kernel modules each job needs (a job prepares only these).
+GROUPS = {
+    "rooms": _ROOMS,
+    "tree": ("_kernels", "_trace"),
+    "pyramid": ("_kernels", "_trace"),
+    "route": _ROOMS + ("_routing_kernels",),
+    "alternatives": _ROOMS + ("_routing_kernels", "_alternatives_kernels"),
+}
+
+#: Compile time of each kernel in seconds, measured on the project's 2-core
+#: machine (``indoortopo compile`` prints them); for estimates and for sharing
+#: the work between processes.  Kernels not listed count 1 s.
+COST = {}
+
+#: What a job says before it compiles.
+MESSAGE = "preparing the fast kernels for this machine, once: about {seconds:.0f} s"
+
+_lock = threading.RLock()  # one compile at a time per process; jobs wait for a background one
+
+
+def kernel_names(groups=None):
+    """``module.kernel`` names of the kernels of ``groups`` (all when None), in registry order."""
+    modules = list(KERNELS) if groups is None else []
+    for g in () if groups is None else groups:
+        modules += [m for m in GROUPS[g] if m not in modules]
+    return [f"{m}.{k}" for m in modules for k in KERNELS[m]]
+
+
+def _dispatcher(name):
+    import importlib
+    module, kernel = name.split(".")
+    return getattr(importlib.import_module(f"{__package__}.{module}"), kernel)
+
+
+def _argtypes(name):
+    from numba.core import sigutils
+    module, kernel = name.split(".")
+    return tuple(sigutils.normalize_signature(KERNELS[module][kernel])[0])
+
+
+def cache_dir():
+    """The folder numba keeps the compiled kernels in (for messages)."""
+    return Path(_dispatcher("_kernels._ascent")._cache.cache_path)
+
+
+def _is_warm(name):
+    disp = _dispatcher(name)
+    sig = _argtypes(name)
+    if sig in disp.overloads:
+        return True
+    try:
+        index = disp._cache._cache_file._load_index()
+    except Exception:  # an unreadable index is a cold one: numba overwrites it
+        return False
+    return any(key[0] == sig for key in index)
+
+
+def cold(names=None):
+    """The kernels (of ``names``, default all) that are neither in this process nor in numba's cache.
+
+    Reads only the cache's small index files, which numba keeps per source
+    file stamp and numba version, so an edited module or another numba
+    counts as cold.
+    """
+    return [n for n in (kernel_names() if names is None else names) if not _is_warm(n)]
+
+
+def _cost(name):
+    return COST.get(name, 1.0)
+
+
+_START = 2.0  # seconds for a worker process to start and import numba
+
+
+def _processes(processes, names):
+    if processes is None:
+        processes = os.cpu_count() or 1
+    return max(1, min(int(processes), len(names)))
+
+
+def _plan(names, processes):
+    """Share ``names`` out among ``processes`` lists, longest first (LPT)."""
+    parts = [[] for _ in range(processes)]
+    load = [0.0] * processes
+    for n in sorted(names, key=_cost, reverse=True):
+        i = load.index(min(load))
+        parts[i].append(n)
+        load[i] += _cost(n)
+    return [p for p in parts if p], max(load)
+
+
+def estimate(names, processes=None):
+    """Seconds that compiling ``names`` takes, about (with ``processes`` workers)."""
+    if not names:
+        return 0.0
+    p = _processes(processes, names)
+    if p == 1:
+        return sum(map(_cost, names))
+    return _START + _plan(names, p)[1]
+
+
+def _python(python):
+    """The interpreter for worker processes: ``python``, or this one when it is Python (not e.g. QGIS)."""
+    if python:
+        return python
+    exe = sys.executable or ""
+    return exe if os.path.basename(exe).lower().startswith("python") else None
+
+
+def _compile_here(name):
+    """Compile ``name`` in this process; returns (wall, CPU) seconds."""
+    t, c = time.perf_counter(), time.process_time()
+    _dispatcher(name).compile(_argtypes(name))
+    return time.perf_counter() - t, time.process_time() - c
+
+
+def _worker(names):
+    """Entry point of a worker process: compile ``names``, one status line each on stdout."""
+    for name in names:
+        try:
+            wall, cpu = _compile_here(name)
+        except Exception as exc:  # reported to the parent; the kernel then compiles on first use
+            msg = " ".join(f"{type(exc).__name__}: {exc}".split())
+            print(f"fail {name} {msg}", flush=True)
+        else:
+            print(f"ok {name} {wall:.3f} {cpu:.3f}", flush=True)
+
+
+def _env():
+    import numba
+    env = dict(os.environ)
+    root = str(Path(__file__).resolve().parent.parent)  # the folder holding this package
+    env["PYTHONPATH"] = os.pathsep.join([root] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    if numba.config.CACHE_DIR:  # set in this process; the workers must write the same cache
+        env["NUMBA_CACHE_DIR"] = numba.config.CACHE_DIR
+    return env
+
+
+def _in_workers(parts, python, report):
+    """Run one worker process per part; ``report(status, name, detail)`` per kernel; True if it ran."""
+    code = "import sys; from indoortopo._compile import _worker; _worker(sys.argv[1:])"
+    try:
+        procs = [subprocess.Popen([python, "-c", code, *part], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                                  stdin=subprocess.DEVNULL, env=_env(), text=True) for part in parts]
+    except OSError:
+        return False
+    lines = []
+    cond = threading.Condition()
+
+    def read(p):
+        for line in p.stdout:
+            with cond:
+                lines.append(line.rstrip("\n"))
+                cond.notify()
+        with cond:
+            lines.append(None)
+            cond.notify()
+
+    readers = [threading.Thread(target=read, args=(p,), daemon=True) for p in procs]
+    for r in readers:
+        r.start()
+    ended = 0
+    try:
+        while ended < len(procs):
+            with cond:
+                while not lines:
+                    cond.wait()
+                line = lines.pop(0)
+            if line is None:
+                ended += 1
+                continue
+            status, name, detail = (line.split(" ", 2) + ["", ""])[:3]
+            if status in ("ok", "fail"):
+                report(status, name, detail)
+    except BaseException:
+        for p in procs:
+            p.kill()
+        raise
+    finally:
+        for p in procs:
+            p.wait()
+            p.stdout.close()
+    return True
+
+
+def compile_kernels(names=None, *, processes=None, progress=None, python=None):
+    """Compile the kernels ``names`` (default: all cold ones) into numba's cache, ahead of use.
+
+    Parameters
+    ----------
+    names : list of str, optional
+        ``module.kernel`` names (see :data:`KERNELS`); default every kernel
+        not compiled yet.
+    processes : int, optional
+        Worker processes compiling at once (default: the CPU count).  Each
+        compiles a share of the kernels, the most expensive first; with one,
+        or without a Python interpreter to start (e.g. inside QGIS, unless
+        ``python`` is given), they are compiled in this process.
+    progress : callable, optional
+        ``progress(fraction, message)`` after each kernel; return ``False``
+        to cancel (raises :class:`~indoortopo.errors.CancelledError`).
+    python : str, optional
+        The Python interpreter for the workers (default this one).
+
+    Returns
+    -------
+    dict
+        ``{name: seconds}`` for each kernel compiled, and ``{name: error}``
+        (a str) for each that failed, which then compiles on first use and
+        raises its error there.
+
+    Examples
+    --------
+    >>> compile_kernels([]) == {}
+    True
+    """
+    with _lock:
+        names = cold() if names is None else list(names)
+        unknown = [n for n in names if n not in kernel_names()]
+        if unknown:
+            raise ValueError(f"unknown kernels {unknown}; the kernels are: {', '.join(kernel_names())}")
+        done = {}
+        cpu = compile_kernels.cpu = {}  # CPU seconds of the last run, for measuring COST
+
+        def report(status, name, detail):
+            done[name] = float(detail.split()[0]) if status == "ok" else detail
+            if status == "ok":
+                cpu[name] = float(detail.split()[-1])
+            if progress is not None:
+                msg = (f"compiled {name} ({done[name]:.1f} s)" if status == "ok"
+                       else f"could not compile {name} ahead ({detail}); it compiles on first use")
+                if progress(len(done) / len(names), f"[{len(done)}/{len(names)}] {msg}") is False:
+                    raise CancelledError("compiling the kernels was cancelled")
+
+        if not names:
+            return done
+        p = _processes(processes, names)
+        exe = _python(python)
+        if p > 1 and exe and estimate(names, p) < sum(map(_cost, names)):
+            parts, _ = _plan(names, p)
+            if _in_workers(parts, exe, report) and all(n in done for n in names):
+                return done
+        for name in names:
+            if name in done:
+                continue
+            try:
+                report("ok", name, "%.3f %.3f" % _compile_here(name))
+            except CancelledError:
+                raise
+            except Exception as exc:
+                report("fail", name, " ".join(f"{type(exc).__name__}: {exc}".split()))
+        return done
+
+
+def prepare(group, progress, *, processes=None):
+    """Before a job: compile its cold kernels, saying so first; does nothing when all are warm.
+
+    ``group`` is a key of :data:`GROUPS`; ``progress`` a
+    :class:`~indoortopo._validate.Progress` (or any ``progress(fraction,
+    message)`` callable).  Waits for a compile already running in this
+    process (the QGIS plugin's background task) instead of starting another.
+    """
+    names = kernel_names([group])
+    if not cold(names):
+        return
+    with _lock:  # a background compile may have finished meanwhile
+        todo = cold(names)
+        if not todo:
+            return
+        p = _processes(processes, todo) if _python(None) else 1
+        progress(0.0, MESSAGE.format(seconds=estimate(todo, p)))
+        last = [time.perf_counter(), 0.0]
+
+        def every_few_seconds(fraction, message):  # a line now and then, not one per kernel
+            now = time.perf_counter()
+            if fraction >= 1 or (now - last[0] >= _EVERY and fraction - last[1] >= 0.1):
+                last[:] = now, fraction
+                progress(0.0, f"preparing the kernels: {100 * fraction:.0f}% done")
+
+        compile_kernels(todo, processes=p, progress=every_few_seconds)
+
+
+_EVERY = 5.0  # seconds between the progress lines of prepare (and at least 10 % more done)
