@@ -367,21 +367,30 @@ def prepare(group, progress, *, processes=None):
     names = kernel_names([group])
     if not cold(names):
         return
-    with _lock:  # a background compile may have finished meanwhile
-        todo = cold(names)
-        if not todo:
-            return
-        p = _processes(processes, todo) if _python(None) else 1
-        progress(0.0, MESSAGE.format(seconds=estimate(todo, p)))
-        last = [time.perf_counter(), 0.0]
+    if not _lock.acquire(blocking=False):
+        progress(0.0, "waiting for the fast kernels being prepared in the background (once per machine)")
+        _lock.acquire()
+    try:
+        _prepare(names, progress, processes)
+    finally:
+        _lock.release()
 
-        def every_few_seconds(fraction, message):  # a line now and then, not one per kernel
-            now = time.perf_counter()
-            if fraction >= 1 or (now - last[0] >= _EVERY and fraction - last[1] >= 0.1):
-                last[:] = now, fraction
-                progress(0.0, f"preparing the kernels: {100 * fraction:.0f}% done")
 
-        compile_kernels(todo, processes=p, progress=every_few_seconds)
+def _prepare(names, progress, processes):
+    todo = cold(names)  # a background compile may have done them meanwhile
+    if not todo:
+        return
+    p = _processes(processes, todo) if _python(None) else 1
+    progress(0.0, MESSAGE.format(seconds=estimate(todo, p)))
+    last = [time.perf_counter(), 0.0]
+
+    def every_few_seconds(fraction, message):  # a line now and then, not one per kernel
+        now = time.perf_counter()
+        if fraction >= 1 or (now - last[0] >= _EVERY and fraction - last[1] >= 0.1):
+            last[:] = now, fraction
+            progress(0.0, f"preparing the kernels: {100 * fraction:.0f}% done")
+
+    compile_kernels(todo, processes=p, progress=every_few_seconds)
 
 
 _EVERY = 5.0  # seconds between the progress lines of prepare (and at least 10 % more done)

@@ -35,10 +35,9 @@ EXTENT_M = 3.0
 
 _jit = nb.njit(cache=True, nogil=True)
 _pjit = nb.njit(cache=True, nogil=True, parallel=True)
-_inline = nb.njit(cache=True, nogil=True, inline="always")  # small helpers of the kernels
 
 
-@_inline
+@_jit  # not inline="always": numba's own inlining tripled the compile time of _candidates; LLVM inlines it
 def _short_line(free, r, c, dx, limit, until, short, k):
     """Whether the run of blocked pixels through (r, c) along (1, dx) is short, remembered for line ``k``.
 

@@ -114,29 +114,37 @@ def _chessboard_height(fp, nstrips, h):
     n = rows - 2
     s = max(1, min(nstrips, n // 64))
     for i in nb.prange(s):
-        r0 = 1 + (n * i) // s
-        r1 = 1 + (n * (i + 1)) // s
-        for r in range(r0, r1):
-            if r == r0 and r0 > 1:
-                for c in range(1, cols - 1):
-                    h[r, c] = _FAR * np.int32(fp[r, c])
-            else:
-                for c in range(1, cols - 1):
-                    v = min(h[r - 1, c - 1], h[r - 1, c], h[r - 1, c + 1]) + 1
-                    h[r, c] = v * np.int32(fp[r, c])
-            for c in range(1, cols - 1):
-                h[r, c] = min(h[r, c], h[r, c - 1] + 1)
-        for r in range(r1 - 1, r0 - 1, -1):
-            if r < r1 - 1 or r1 == rows - 1:
-                for c in range(1, cols - 1):
-                    h[r, c] = min(h[r, c], min(h[r + 1, c - 1], h[r + 1, c], h[r + 1, c + 1]) + 1)
-            for c in range(cols - 2, 0, -1):
-                h[r, c] = min(h[r, c], h[r, c + 1] + 1)
+        _chamfer_strip(fp, h, 1 + (n * i) // s, 1 + (n * (i + 1)) // s)
     for i in range(s - 1, 0, -1):
         _correct_across(h, 1 + (n * i) // s, 0, -1)
     for i in range(1, s):
         _correct_across(h, (n * i) // s, rows - 1, 1)
     return h
+
+
+@_jit
+def _chamfer_strip(fp, h, r0, r1):
+    """The two chamfer passes of :func:`_chessboard_height` over rows ``r0 .. r1 - 1``, as if nothing beyond were blocked.
+
+    Compiled apart from the parallel loop, whose body numba compiles twice.
+    """
+    rows, cols = fp.shape
+    for r in range(r0, r1):
+        if r == r0 and r0 > 1:
+            for c in range(1, cols - 1):
+                h[r, c] = _FAR * np.int32(fp[r, c])
+        else:
+            for c in range(1, cols - 1):
+                v = min(h[r - 1, c - 1], h[r - 1, c], h[r - 1, c + 1]) + 1
+                h[r, c] = v * np.int32(fp[r, c])
+        for c in range(1, cols - 1):
+            h[r, c] = min(h[r, c], h[r, c - 1] + 1)
+    for r in range(r1 - 1, r0 - 1, -1):
+        if r < r1 - 1 or r1 == rows - 1:
+            for c in range(1, cols - 1):
+                h[r, c] = min(h[r, c], min(h[r + 1, c - 1], h[r + 1, c], h[r + 1, c + 1]) + 1)
+        for c in range(cols - 2, 0, -1):
+            h[r, c] = min(h[r, c], h[r, c + 1] + 1)
 
 
 @_pjit
@@ -222,23 +230,7 @@ def _ascent(hp, code, labels):
     labels2 = labels.reshape(rows, cols)
     nflat = np.zeros(rows, dtype=np.int64)
     for r in nb.prange(rows):
-        lrow = labels2[r]
-        crow = code2[r]
-        if r == 0 or r == rows - 1:
-            crow[:] = BLOCKED
-            continue
-        crow[0] = BLOCKED
-        crow[cols - 1] = BLOCKED
-        m = 0
-        if _code_row(hp[r - 1], hp[r], hp[r + 1], crow):
-            for b0 in range(1, cols - 1, _SCAN):
-                b1 = min(b0 + _SCAN, cols - 1)
-                if _count_flat(crow[b0:b1]):
-                    for c in range(b0, b1):
-                        if crow[c] == FLAT:
-                            lrow[m] = c
-                            m += 1
-        nflat[r] = m
+        nflat[r] = _ascent_row(hp, code2[r], labels2[r], r)
     start = np.zeros(rows + 1, dtype=np.int64)
     for r in range(rows):
         start[r + 1] = start[r] + nflat[r]
@@ -250,6 +242,30 @@ def _ascent(hp, code, labels):
             flat[j + t] = base + labels[base + t]
             labels[base + t] = 0
     return flat
+
+
+@_jit
+def _ascent_row(hp, crow, lrow, r):
+    """Row ``r`` of :func:`_ascent`: its codes into ``crow``, the columns of its flat pixels into ``lrow``; how many.
+
+    Compiled apart from the parallel loop, whose body numba compiles twice.
+    """
+    rows, cols = hp.shape
+    if r == 0 or r == rows - 1:
+        crow[:] = BLOCKED
+        return 0
+    crow[0] = BLOCKED
+    crow[cols - 1] = BLOCKED
+    m = 0
+    if _code_row(hp[r - 1], hp[r], hp[r + 1], crow):
+        for b0 in range(1, cols - 1, _SCAN):
+            b1 = min(b0 + _SCAN, cols - 1)
+            if _count_flat(crow[b0:b1]):
+                for c in range(b0, b1):
+                    if crow[c] == FLAT:
+                        lrow[m] = c
+                        m += 1
+    return m
 
 
 def kernel_basins(hp):
@@ -656,6 +672,13 @@ def _basin_tables(lp, hp, offset, table, buf, counts, npair):
     of eight counts that hold any.  Indices into rows are unsigned where
     that spares numba's checks for negative indices.
     """
+    for t in nb.prange(table.shape[0]):
+        _basin_band(lp, hp, offset, table, buf, counts, npair, t)
+
+
+@_jit
+def _basin_band(lp, hp, offset, table, buf, counts, npair, t):
+    """Band ``t`` of :func:`_basin_tables` (compiled apart: a parallel loop's body is compiled twice)."""
     rows, cols = lp.shape
     nb_ = table.shape[0]
     cap = buf.shape[2]
@@ -664,145 +687,144 @@ def _basin_tables(lp, hp, offset, table, buf, counts, npair):
     one = np.uint64(1)
     three = np.uint64(3)
     seven = np.uint64(7)
-    for t in nb.prange(nb_):
-        cnt = table[t, 0]
-        r0 = table[t, 1]
-        c0 = table[t, 2]
-        r1 = table[t, 3]
-        c1 = table[t, 4]
-        cnt[:] = 0
-        r0[:] = rows
-        c0[:] = cols
-        r1[:] = -1
-        c1[:] = -1
-        ba = buf[t, 0]
-        bb = buf[t, 1]
-        bl = buf[t, 2]
-        bp = buf[t, 3]
-        bq = buf[t, 4]
-        # segment start flags, read as 64-bit words; padded to whole words
-        fw = np.zeros(cols // 8 + 2, dtype=np.uint64)
-        flags = fw.view(np.uint8)
-        # pair counts of the row, also read as words
-        nkw = (cols + 7) // 8
-        kw = np.zeros(nkw, dtype=np.uint64)
-        kk = kw.view(np.uint8)
-        # the slopes of the row above by start column: row, first entry, length * 3 + step + 1
-        srow = np.full(cols, -1, dtype=np.int64)
-        sent = np.zeros(cols, dtype=np.int64)
-        slen = np.zeros(cols, dtype=np.int64)
-        m = 0
-        ra = 1 + t * step
-        rb = min(1 + (t + 1) * step, rows - 1)
-        if t == 0:
-            counts[0] = 0
-        if t == nb_ - 1:
-            counts[rows - 1] = 0
-        for r in range(ra, rb):
-            lr = lp[r]
-            ln = lp[r + 1]
-            hr = hp[r]
-            hn = hp[r + 1]
-            ur = np.uint64(r)
-            mrow = _count_pairs(lr, ln, kk)
-            counts[r] = mrow
-            if mrow == 0 or m + mrow > cap:
-                m += mrow
-            else:
-                # the words of eight counts that hold any
-                for wi in range(nkw):
-                    if kw[wi] == 0:
+    cnt = table[t, 0]
+    r0 = table[t, 1]
+    c0 = table[t, 2]
+    r1 = table[t, 3]
+    c1 = table[t, 4]
+    cnt[:] = 0
+    r0[:] = rows
+    c0[:] = cols
+    r1[:] = -1
+    c1[:] = -1
+    ba = buf[t, 0]
+    bb = buf[t, 1]
+    bl = buf[t, 2]
+    bp = buf[t, 3]
+    bq = buf[t, 4]
+    # segment start flags, read as 64-bit words; padded to whole words
+    fw = np.zeros(cols // 8 + 2, dtype=np.uint64)
+    flags = fw.view(np.uint8)
+    # pair counts of the row, also read as words
+    nkw = (cols + 7) // 8
+    kw = np.zeros(nkw, dtype=np.uint64)
+    kk = kw.view(np.uint8)
+    # the slopes of the row above by start column: row, first entry, length * 3 + step + 1
+    srow = np.full(cols, -1, dtype=np.int64)
+    sent = np.zeros(cols, dtype=np.int64)
+    slen = np.zeros(cols, dtype=np.int64)
+    m = 0
+    ra = 1 + t * step
+    rb = min(1 + (t + 1) * step, rows - 1)
+    if t == 0:
+        counts[0] = 0
+    if t == nb_ - 1:
+        counts[rows - 1] = 0
+    for r in range(ra, rb):
+        lr = lp[r]
+        ln = lp[r + 1]
+        hr = hp[r]
+        hn = hp[r + 1]
+        ur = np.uint64(r)
+        mrow = _count_pairs(lr, ln, kk)
+        counts[r] = mrow
+        if mrow == 0 or m + mrow > cap:
+            m += mrow
+        else:
+            # the words of eight counts that hold any
+            for wi in range(nkw):
+                if kw[wi] == 0:
+                    continue
+                for c in range(max(8 * wi, 1), min(8 * wi + 8, cols - 1)):
+                    if kk[c] == 0:
                         continue
-                    for c in range(max(8 * wi, 1), min(8 * wi + 8, cols - 1)):
-                        if kk[c] == 0:
-                            continue
-                        x = lr[c]
-                        i = ur * ucols + np.uint64(c)
-                        hx = hr[c]
-                        for k in range(4):
-                            if k == 0:
-                                j = i + one
-                                y = lr[c + 1]
-                                hy = hr[c + 1]
-                            elif k == 1:
-                                j = i + ucols - one
-                                y = ln[c - 1]
-                                hy = hn[c - 1]
-                            elif k == 2:
-                                j = i + ucols
-                                y = ln[c]
-                                hy = hn[c]
+                    x = lr[c]
+                    i = ur * ucols + np.uint64(c)
+                    hx = hr[c]
+                    for k in range(4):
+                        if k == 0:
+                            j = i + one
+                            y = lr[c + 1]
+                            hy = hr[c + 1]
+                        elif k == 1:
+                            j = i + ucols - one
+                            y = ln[c - 1]
+                            hy = hn[c - 1]
+                        elif k == 2:
+                            j = i + ucols
+                            y = ln[c]
+                            hy = hn[c]
+                        else:
+                            j = i + ucols + one
+                            y = ln[c + 1]
+                            hy = hn[c + 1]
+                        if y != x and y != 0:
+                            bl[m] = min(hx, hy)
+                            if x < y:
+                                ba[m] = x
+                                bb[m] = y
+                                bp[m] = i
+                                bq[m] = j
                             else:
-                                j = i + ucols + one
-                                y = ln[c + 1]
-                                hy = hn[c + 1]
-                            if y != x and y != 0:
-                                bl[m] = min(hx, hy)
-                                if x < y:
-                                    ba[m] = x
-                                    bb[m] = y
-                                    bp[m] = i
-                                    bq[m] = j
-                                else:
-                                    ba[m] = y
-                                    bb[m] = x
-                                    bp[m] = j
-                                    bq[m] = i
-                                m += 1
-            _segment_starts(lr, hr, flags)
-            flags[1] = 1
-            flags[cols - 1] = 1
-            c = one
-            end = np.uint64(cols - 1)
-            while c < end:
-                # the next segment start after c
-                e = c + one
-                w = fw[e >> three] >> ((e & seven) << three)
-                while w == 0:
-                    e = (e | seven) + one
-                    w = fw[e >> three]
-                e += np.uint64(trailing_zeros(w)) >> three
-                x = lr[c]
-                if x == 0:
-                    c = e
-                    continue
-                s = np.int64(c)
-                n = np.int64(e - c)
-                v = hr[c]
-                f = offset[x - 1] + v - 1
-                d = hr[c + one] - v if n > 1 else 0
+                                ba[m] = y
+                                bb[m] = x
+                                bp[m] = j
+                                bq[m] = i
+                            m += 1
+        _segment_starts(lr, hr, flags)
+        flags[1] = 1
+        flags[cols - 1] = 1
+        c = one
+        end = np.uint64(cols - 1)
+        while c < end:
+            # the next segment start after c
+            e = c + one
+            w = fw[e >> three] >> ((e & seven) << three)
+            while w == 0:
+                e = (e | seven) + one
+                w = fw[e >> three]
+            e += np.uint64(trailing_zeros(w)) >> three
+            x = lr[c]
+            if x == 0:
                 c = e
-                if d == 0:
-                    cnt[f] += n
-                    r0[f] = min(r0[f], r)
-                    r1[f] = r
-                    c0[f] = min(c0[f], s)
-                    c1[f] = max(c1[f], s + n - 1)
-                    continue
-                code = n * 3 + d + 1
-                g = f if d > 0 else f - n + 1
-                if srow[s] == r - 1 and sent[s] == g and slen[s] == code:
-                    for j in range(n):
-                        cnt[g + j] += 1
-                        r1[g + j] = r
-                elif d > 0:
-                    for j in range(n):
-                        cnt[g + j] += 1
-                        r0[g + j] = min(r0[g + j], r)
-                        r1[g + j] = r
-                        c0[g + j] = min(c0[g + j], s + j)
-                        c1[g + j] = max(c1[g + j], s + j)
-                else:
-                    for j in range(n):
-                        cnt[g + j] += 1
-                        r0[g + j] = min(r0[g + j], r)
-                        r1[g + j] = r
-                        c0[g + j] = min(c0[g + j], s + n - 1 - j)
-                        c1[g + j] = max(c1[g + j], s + n - 1 - j)
-                srow[s] = r
-                sent[s] = g
-                slen[s] = code
-        npair[t] = m
+                continue
+            s = np.int64(c)
+            n = np.int64(e - c)
+            v = hr[c]
+            f = offset[x - 1] + v - 1
+            d = hr[c + one] - v if n > 1 else 0
+            c = e
+            if d == 0:
+                cnt[f] += n
+                r0[f] = min(r0[f], r)
+                r1[f] = r
+                c0[f] = min(c0[f], s)
+                c1[f] = max(c1[f], s + n - 1)
+                continue
+            code = n * 3 + d + 1
+            g = f if d > 0 else f - n + 1
+            if srow[s] == r - 1 and sent[s] == g and slen[s] == code:
+                for j in range(n):
+                    cnt[g + j] += 1
+                    r1[g + j] = r
+            elif d > 0:
+                for j in range(n):
+                    cnt[g + j] += 1
+                    r0[g + j] = min(r0[g + j], r)
+                    r1[g + j] = r
+                    c0[g + j] = min(c0[g + j], s + j)
+                    c1[g + j] = max(c1[g + j], s + j)
+            else:
+                for j in range(n):
+                    cnt[g + j] += 1
+                    r0[g + j] = min(r0[g + j], r)
+                    r1[g + j] = r
+                    c0[g + j] = min(c0[g + j], s + n - 1 - j)
+                    c1[g + j] = max(c1[g + j], s + n - 1 - j)
+            srow[s] = r
+            sent[s] = g
+            slen[s] = code
+    npair[t] = m
 
 
 @_jit
@@ -871,7 +893,8 @@ def kruskal(nk, kernel_height, ea, eb, epass):
     head = np.arange(nk)
     parent = np.full(2 * nk, -1, dtype=np.int64)
     top = np.empty(2 * nk, dtype=np.int64)
-    top[:nk] = kernel_height - 1
+    for i in range(nk):  # a loop, not an array expression: that would compile a ufunc and its errors
+        top[i] = kernel_height[i] - 1
     n = nk
     for e in range(ea.shape[0]):
         x = ea[e] - 1
@@ -1080,32 +1103,38 @@ def door_lines(fp, cy, cx, start, nangles):
     step = np.pi / nangles
     ends = np.zeros((nd, 2, 2))
     for d in nb.prange(nd):
-        best = 1e300
-        arg = -1
-        ang = 0.0
-        for j in range(start[d], start[d + 1]):
-            for k in range(nangles):
-                th = step * k
-                w, _, _ = _chord(fp, cy[j], cx[j], th, best - 1e-9)
-                if w < best - 1e-9:
-                    best = w
-                    arg = j
-                    ang = th
-        if arg < 0:
-            continue
-        bw = 1e300
-        for k in range(-16, 17):
-            th = ang + step * k / 16.0
-            w, t1, t2 = _chord(fp, cy[arg], cx[arg], th, bw - 1e-9)
-            if w < bw - 1e-9:
-                bw = w
-                uy = np.sin(th)
-                ux = np.cos(th)
-                ends[d, 0, 0] = cy[arg] - t2 * uy
-                ends[d, 0, 1] = cx[arg] - t2 * ux
-                ends[d, 1, 0] = cy[arg] + t1 * uy
-                ends[d, 1, 1] = cx[arg] + t1 * ux
+        _door_line(fp, cy, cx, start, nangles, step, ends, d)
     return ends
+
+
+@_jit
+def _door_line(fp, cy, cx, start, nangles, step, ends, d):
+    """Door ``d`` of :func:`door_lines` (compiled apart from the parallel loop, whose body numba compiles twice)."""
+    best = 1e300
+    arg = -1
+    ang = 0.0
+    for j in range(start[d], start[d + 1]):
+        for k in range(nangles):
+            th = step * k
+            w, _, _ = _chord(fp, cy[j], cx[j], th, best - 1e-9)
+            if w < best - 1e-9:
+                best = w
+                arg = j
+                ang = th
+    if arg < 0:
+        return
+    bw = 1e300
+    for k in range(-16, 17):
+        th = ang + step * k / 16.0
+        w, t1, t2 = _chord(fp, cy[arg], cx[arg], th, bw - 1e-9)
+        if w < bw - 1e-9:
+            bw = w
+            uy = np.sin(th)
+            ux = np.cos(th)
+            ends[d, 0, 0] = cy[arg] - t2 * uy
+            ends[d, 0, 1] = cx[arg] - t2 * ux
+            ends[d, 1, 0] = cy[arg] + t1 * uy
+            ends[d, 1, 1] = cx[arg] + t1 * ux
 
 
 def relabel(labels, lut):

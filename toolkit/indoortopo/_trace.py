@@ -75,7 +75,8 @@ _DC = np.array([1, 0, -1, 0], dtype=np.int64)
 @_jit
 def _grow(a, need):
     b = np.empty(max(2 * a.shape[0], need), dtype=a.dtype)
-    b[:a.shape[0]] = a
+    for i in range(a.shape[0]):  # a loop, not b[:n] = a: that compiles numba's shape-mismatch message
+        b[i] = a[i]
     return b
 
 

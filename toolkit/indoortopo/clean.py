@@ -12,7 +12,6 @@ a new one; the input is not changed.
 """
 
 import numpy as np
-from scipy import ndimage
 
 from . import _runs, _validate
 from .errors import ArgumentError
@@ -195,6 +194,8 @@ def close_gaps(free, *, pixel_size, max_width_m=GAP_WIDTH_M):
     if r == 0:
         return free.copy()
     blocked = np.pad(~free, r + 1, constant_values=True)
+    from scipy import ndimage  # only here: the rooms job imports this module but not this step
+
     closed = ndimage.binary_erosion(
         ndimage.binary_dilation(blocked, structure=_EIGHT, iterations=r),
         structure=_EIGHT, iterations=r, border_value=1,

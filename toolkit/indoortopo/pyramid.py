@@ -12,7 +12,6 @@ from functools import cached_property
 
 import numba
 import numpy as np
-from scipy import ndimage
 
 from . import _kernels, _validate
 
@@ -191,6 +190,8 @@ def threshold_components(height, tau):
     >>> threshold_components(h, 1).count
     2
     """
+    from scipy import ndimage  # here: importing it costs a quarter second the rooms job does not need
+
     height = np.asarray(height)
     tau = _validate.level(tau)
     labels, count = ndimage.label(height > tau, structure=_EIGHT)
