@@ -89,7 +89,8 @@ venv-debian: $(DEBIAN_VENV)/.stamp ## apt packages + the Debian venv .venv-debia
 
 # ----------------------------------------------------------------------- usage
 
-demo: $(VENV)/.stamp ## run the bundled demo with the PyPI venv, writing out/demo
+demo: $(VENV)/.stamp ## compile the kernels (once), then run the bundled demo with the PyPI venv, writing out/demo
+	$(PYPI_ENV) $(VENV)/bin/indoortopo compile
 	$(PYPI_ENV) $(VENV)/bin/indoortopo demo -o out/demo
 
 plugin: ## build the QGIS plugin zip (scripts/build_plugin.py)

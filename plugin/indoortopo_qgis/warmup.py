@@ -13,6 +13,8 @@ next to the toolkit's sources (the plugin's ``ext`` folder), so it lasts
 until the plugin or numba is updated.
 """
 
+import threading
+
 from qgis.core import Qgis, QgsApplication, QgsMessageLog, QgsTask
 
 __all__ = ["CompileTask", "start"]
@@ -21,7 +23,12 @@ _LOG_TAG = "Indoor topology"
 
 
 class CompileTask(QgsTask):
-    """Background task: compile every kernel not in numba's cache yet."""
+    """Background task: compile every kernel not in numba's cache yet.
+
+    ``compiled`` ({kernel: seconds}), ``error`` and ``done`` (a
+    :class:`threading.Event` set when :meth:`run` ends) stay readable after
+    the task manager has deleted the finished task.
+    """
 
     DESCRIPTION = "Indoor topology: preparing the fast kernels (once)"
 
@@ -29,8 +36,15 @@ class CompileTask(QgsTask):
         super().__init__(self.DESCRIPTION, QgsTask.CanCancel)
         self.compiled = {}
         self.error = None
+        self.done = threading.Event()
 
     def run(self):  # noqa: D102 (QgsTask API), runs in a worker thread
+        try:
+            return self._run()
+        finally:
+            self.done.set()
+
+    def _run(self):
         from . import deps
 
         if deps.missing_dependencies():  # the algorithms say what to install
@@ -40,7 +54,10 @@ class CompileTask(QgsTask):
 
             if not _compile.cold():
                 return True
-            self.compiled = _compile.compile_kernels(python=deps._python(), progress=self._progress)
+            self.compiled = _compile.compile_kernels(python=deps._python(), progress=self._progress,
+                                                     cancelled=self.isCanceled)
+        except _compile.CancelledError:  # QGIS is closing; what was compiled stays cached
+            return False
         except Exception as exc:  # never fatal: the kernels then compile on first use
             self.error = f"{type(exc).__name__}: {exc}"
             return False

@@ -240,7 +240,7 @@ def _env():
     return env
 
 
-def _in_workers(parts, python, report):
+def _in_workers(parts, python, report, cancelled):
     """Run one worker process per part; ``report(status, name, detail)`` per kernel; True if it ran."""
     code = "import sys; from indoortopo._compile import _worker; _worker(sys.argv[1:])"
     try:
@@ -268,7 +268,9 @@ def _in_workers(parts, python, report):
         while ended < len(procs):
             with cond:
                 while not lines:
-                    cond.wait()
+                    cond.wait(0.25)
+                    if not lines and cancelled is not None and cancelled():
+                        raise CancelledError("compiling the kernels was cancelled")
                 line = lines.pop(0)
             if line is None:
                 ended += 1
@@ -287,7 +289,7 @@ def _in_workers(parts, python, report):
     return True
 
 
-def compile_kernels(names=None, *, processes=None, progress=None, python=None):
+def compile_kernels(names=None, *, processes=None, progress=None, python=None, cancelled=None):
     """Compile the kernels ``names`` (default: all cold ones) into numba's cache, ahead of use.
 
     Parameters
@@ -305,6 +307,9 @@ def compile_kernels(names=None, *, processes=None, progress=None, python=None):
         to cancel (raises :class:`~indoortopo.errors.CancelledError`).
     python : str, optional
         The Python interpreter for the workers (default this one).
+    cancelled : callable, optional
+        Polled while the workers compile; when it returns True they are
+        stopped and :class:`~indoortopo.errors.CancelledError` is raised.
 
     Returns
     -------
@@ -342,11 +347,13 @@ def compile_kernels(names=None, *, processes=None, progress=None, python=None):
         exe = _python(python)
         if p > 1 and exe and estimate(names, p) < sum(map(_cost, names)):
             parts, _ = _plan(names, p)
-            if _in_workers(parts, exe, report) and all(n in done for n in names):
+            if _in_workers(parts, exe, report, cancelled) and all(n in done for n in names):
                 return done
         for name in names:
             if name in done:
                 continue
+            if cancelled is not None and cancelled():
+                raise CancelledError("compiling the kernels was cancelled")
             try:
                 report("ok", name, "%.3f %.3f" % _compile_here(name))
             except CancelledError:
