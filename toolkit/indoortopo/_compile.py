@@ -112,9 +112,25 @@ GROUPS = {
 }
 
 #: Compile time of each kernel in seconds, measured on the project's 2-core
-#: machine (``indoortopo compile`` prints them); for estimates and for sharing
-#: the work between processes.  Kernels not listed count 1 s.
-COST = {}
+#: machine (CPU seconds, one kernel after the other in one process;
+#: ``indoortopo compile`` prints them); for the estimate a job prints and for
+#: sharing the work between processes.  Kernels not listed count 1 s.
+COST = {
+    "_kernels._chessboard_height": 2.3, "_kernels.degree": 0.7, "_kernels._ascent": 2.3,
+    "_kernels._label_kernels": 1.3, "_kernels._follow_chains": 0.8, "_kernels._basin_tables": 5.0,
+    "_kernels.basin_boundaries": 1.4, "_kernels._gather_pairs": 0.2, "_kernels._merge_tables": 0.3,
+    "_kernels.group_pixels": 0.9, "_kernels.kruskal": 0.3, "_kernels.expand_tree": 0.7,
+    "_kernels.accumulate_tree": 1.0, "_kernels.reduce_bbox": 0.3, "_kernels.door_lines": 2.3,
+    "_kernels._relabel": 0.4, "_runs._count_runs": 0.8, "_runs._fill_runs": 0.6, "_runs._components": 0.8,
+    "_runs._small_roots": 0.3, "_runs._paint": 0.8, "_runs._large_at": 0.4, "_runs._touching": 0.3,
+    "_openings._transpose_words": 1.8, "_openings._find_chords": 3.1, "_openings._shortest": 0.6,
+    "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 3.8, "_furniture._pieces": 1.8,
+    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.offsets": 0.2,
+    "_routing_kernels.bucket_dijkstra": 0.8, "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
+    "_alternatives_kernels.search": 1.1, "_alternatives_kernels.path_cost": 0.4,
+    "_alternatives_kernels.plateaus": 0.8, "_alternatives_kernels.ellipse": 0.3,
+    "_alternatives_kernels.penalised_cost": 0.4,
+}
 
 #: What a job says before it compiles.
 MESSAGE = "preparing the fast kernels for this machine, once: about {seconds:.0f} s"
