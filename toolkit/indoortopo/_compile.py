@@ -82,7 +82,6 @@ KERNELS = {
         "trace_rings": "(int32[:, ::1], int64, boolean)",
     },
     "_routing_kernels": {
-        "offsets": "(int64,)",
         "bucket_dijkstra": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, int64, boolean,"
                            " float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
         "reset": "(float64[::1], int32[::1], int64, int64)",
@@ -125,8 +124,7 @@ COST = {
     "_runs._small_roots": 0.3, "_runs._paint": 0.8, "_runs._large_at": 0.4, "_runs._touching": 0.3,
     "_openings._transpose_words": 1.8, "_openings._find_chords": 3.1, "_openings._shortest": 0.6,
     "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 3.8, "_furniture._pieces": 1.8,
-    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.offsets": 0.2,
-    "_routing_kernels.bucket_dijkstra": 0.8, "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
+    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.bucket_dijkstra": 0.8, "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
     "_alternatives_kernels.search": 1.1, "_alternatives_kernels.path_cost": 0.4,
     "_alternatives_kernels.plateaus": 0.8, "_alternatives_kernels.ellipse": 0.3,
     "_alternatives_kernels.penalised_cost": 0.4,
