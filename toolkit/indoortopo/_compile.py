@@ -124,7 +124,8 @@ COST = {
     "_runs._small_roots": 0.3, "_runs._paint": 0.8, "_runs._large_at": 0.4, "_runs._touching": 0.3,
     "_openings._transpose_words": 1.8, "_openings._find_chords": 3.1, "_openings._shortest": 0.6,
     "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 3.8, "_furniture._pieces": 1.8,
-    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.bucket_dijkstra": 0.8, "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
+    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.bucket_dijkstra": 0.8,
+    "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
     "_alternatives_kernels.search": 1.1, "_alternatives_kernels.path_cost": 0.4,
     "_alternatives_kernels.plateaus": 0.8, "_alternatives_kernels.ellipse": 0.3,
     "_alternatives_kernels.penalised_cost": 0.4,
@@ -343,12 +344,9 @@ def compile_kernels(names=None, *, processes=None, progress=None, python=None, c
         if unknown:
             raise ValueError(f"unknown kernels {unknown}; the kernels are: {', '.join(kernel_names())}")
         done = {}
-        cpu = compile_kernels.cpu = {}  # CPU seconds of the last run, for measuring COST
 
         def report(status, name, detail):
-            done[name] = float(detail.split()[0]) if status == "ok" else detail
-            if status == "ok":
-                cpu[name] = float(detail.split()[-1])
+            done[name] = float(detail.split()[0]) if status == "ok" else detail  # detail: "wall cpu"
             if progress is not None:
                 msg = (f"compiled {name} ({done[name]:.1f} s)" if status == "ok"
                        else f"could not compile {name} ahead ({detail}); it compiles on first use")
