@@ -37,7 +37,7 @@ _jit = nb.njit(cache=True, nogil=True)
 _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
 
-@_jit  # not inline="always": numba's own inlining tripled the compile time of _candidates; LLVM inlines it
+@_jit  # not inline="always": numba's own inlining made _candidates compile 2-3 times longer
 def _short_line(free, r, c, dx, limit, until, short, k):
     """Whether the run of blocked pixels through (r, c) along (1, dx) is short, remembered for line ``k``.
 

@@ -1060,6 +1060,10 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
     n_workers, link = 0, ""
     cancelled = None
     if todo:
+        if scheduler is None:  # local workers share this machine's cache: compile it once, here
+            from . import _compile
+            from ._validate import Progress
+            _compile.prepare("rooms", Progress(progress))
         client, cluster = _connect(scheduler, workers, memory_limit, threads_per_worker, dashboard)
         try:
             n_workers, link, cancelled = _run_on(client, out, todo, outcomes, hot_opts, numba_threads,
