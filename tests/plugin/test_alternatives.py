@@ -13,7 +13,7 @@ from indoortopo import synthetic
 from indoortopo.alternatives import alternatives_job
 
 PIXEL = 0.1
-FIELDS = {"rank", "length", "cost", "stretch", "cost_ratio", "sharing", "max_share", "local_opt",
+FIELDS = {"rank", "length", "cost", "stretch", "len_ratio", "h_sig", "sharing", "max_share", "local_opt",
           "method", "distinct", "tau", "iteration", "components", "rooms"}
 
 

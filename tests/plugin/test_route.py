@@ -111,3 +111,32 @@ def test_point_outside_the_plan_is_a_clear_error(plugin, office_tif, ends, tmp_p
             "GOAL": f"{ORIGIN[0] - 100},{ORIGIN[1]} [{CRS}]",
             "ROUTE": str(out), "SEGMENTS": "TEMPORARY_OUTPUT", "PROFILE": "TEMPORARY_OUTPUT"})
     assert not out.exists()
+
+
+def test_route_uses_a_given_rooms_layer_or_label_raster(plugin, office_tif, ends, tmp_path):
+    import numpy as np
+    from qgis.core import QgsProcessingException, QgsRasterLayer
+
+    from indoortopo import vector
+    from indoortopo.jobs import rooms_job
+
+    (a, b) = ends
+    plan = tio.read_floorplan(office_tif)
+    rooms = rooms_job(plan).rooms
+    gpkg = tmp_path / "rooms.gpkg"
+    tio.write_layers(gpkg, vector.room_layers(rooms, transform=plan.transform, crs=plan.crs))
+    labels = tmp_path / "labels.tif"
+    tio.write_raster(labels, rooms.labels.astype("uint32"), transform=plan.transform, crs=plan.crs)
+    direct = route_job(plan, a, b)
+    base = {"INPUT": str(office_tif), "START": f"{a[0]},{a[1]} [{CRS}]", "GOAL": f"{b[0]},{b[1]} [{CRS}]",
+            "ROUTE": "TEMPORARY_OUTPUT", "SEGMENTS": "TEMPORARY_OUTPUT", "PROFILE": "TEMPORARY_OUTPUT"}
+    layer = QgsVectorLayer(f"{gpkg}|layername=rooms", "rooms", "ogr")
+    assert layer.isValid()
+    for extra in ({"ROOMS": layer}, {"LABELS": QgsRasterLayer(str(labels), "labels")}):
+        res = processing.run("indoortopo:route", dict(base, **extra))
+        ids = [f["room_id"] for f in res["SEGMENTS"].getFeatures()]
+        assert ids == direct.segments.room_id.tolist()
+    wrong = tmp_path / "wrong.tif"
+    tio.write_raster(wrong, np.ones((5, 5), np.uint32), transform=plan.transform, crs=plan.crs)
+    with pytest.raises(QgsProcessingException, match="the Room label raster .* has 5 x 5 pixels"):
+        processing.run("indoortopo:route", dict(base, LABELS=QgsRasterLayer(str(wrong), "w")))

@@ -87,7 +87,7 @@ def test_first_route_is_the_shortest_path(loop2, method):
     first = alts.routes[0]
     assert first.route.cost == pytest.approx(direct.cost, rel=1e-12)
     assert first.route.length == pytest.approx(direct.length, rel=1e-12)
-    assert (first.stretch, first.cost_ratio, first.sharing) == (1.0, 1.0, 1.0)
+    assert (first.stretch, first.len_ratio, first.sharing) == (1.0, 1.0, 1.0)
     assert alts.shortest is first.route
     # later routes cost at least as much (the optimal one is optimal)
     assert all(a.route.cost >= first.route.cost * (1 - 1e-12) for a in alts.routes)
@@ -115,13 +115,14 @@ def test_jaccard_threshold(loop2):
 def test_measures(loop2):
     alts = alternatives(loop2, START, GOAL, k=3, method="plateau-height")
     one, two = alts.routes
-    assert two.stretch == pytest.approx(two.route.length / one.route.length)
-    assert two.cost_ratio == pytest.approx(two.route.cost / one.route.cost)
+    assert two.len_ratio == pytest.approx(two.route.length / one.route.length)
+    assert two.stretch == pytest.approx(two.route.cost / one.route.cost) and two.stretch >= 1
     # the routes leave the start room in opposite directions: nothing shared
     assert two.sharing == 0.0 and one.max_sharing == two.max_sharing == 0.0
     np.testing.assert_array_equal(alts.sharing, np.eye(2))
     assert 0 < two.local_opt <= 1 and one.local_opt == 1.0
     assert alts.searches == 3 and alts.iterations == 1 and alts.candidates >= 1
+    assert alts.searches_per_route == 3.0
     assert alts.checks >= 1 and alts.settled > 0
 
 
@@ -155,16 +156,24 @@ def test_island_shortest_and_sharing():
         shared = sum(v for key, v in s1.items() if key in s0)
         assert two.routes[1].sharing == pytest.approx(shared / two.routes[1].length)
         assert two.sharing[0, 1] == pytest.approx(shared / two.routes[0].length)
+    # band=0: the classic penalty of the route's own pixels
     pen = alternatives(r, start, goal, k=2, distinct="jaccard:1", method="penalty",
-                       max_sharing=None, max_stretch=None)
+                       max_sharing=None, max_stretch=None, band=0.0)
+    assert pen.band == 0
     assert pen.routes[1].sharing == pytest.approx(6 / (12 + 2 * math.sqrt(2)))
     # the default max_sharing (0.8) keeps it, 0.4 drops it
     assert alternatives(r, start, goal, k=2, distinct="jaccard:1", method="penalty",
-                        max_sharing=0.4, max_stretch=None).count == 1
+                        max_sharing=0.4, max_stretch=None, band=0.0).count == 1
 
 
 def test_filters(loop2):
-    assert alternatives(loop2, START, GOAL, k=3, method="penalty-topology", max_stretch=1.01).count == 1
+    # the limit applies to the stretch, the cost ratio
+    s2 = alternatives(loop2, START, GOAL, k=3, method="penalty-topology", max_stretch=None).routes[1].stretch
+    assert s2 > 1.0
+    assert alternatives(loop2, START, GOAL, k=3, method="penalty-topology",
+                        max_stretch=(1 + s2) / 2).count == 1
+    assert alternatives(loop2, START, GOAL, k=3, method="penalty-topology",
+                        max_stretch=s2 * (1 + 1e-6)).count == 2
     assert alternatives(loop2, START, GOAL, k=3, max_stretch=None, max_sharing=None).count == 2
     strict = alternatives(loop2, START, GOAL, k=3, method="plateau-height", min_local_opt=1.0)
     assert all(a.local_opt == 1.0 for a in strict.routes)
@@ -197,8 +206,8 @@ def test_layer_and_job(tmp_path):
     layer = res.layers["alternatives"]
     assert list(layer["rank"]) == [1, 2]
     assert layer.crs.to_epsg() == 25832
-    assert set(layer.columns) >= {"rank", "length", "stretch", "sharing", "max_share", "method",
-                                  "components", "rooms", "local_opt", "geometry"}
+    assert set(layer.columns) >= {"rank", "length", "stretch", "len_ratio", "sharing", "max_share",
+                                  "method", "components", "rooms", "h_sig", "local_opt", "geometry"}
     assert all(len(c) <= 10 for c in layer.columns)
     np.testing.assert_allclose(layer.geometry.length, layer["length"])
     assert layer["length"].iloc[0] == pytest.approx(res.alternatives.routes[0].length)
@@ -217,7 +226,8 @@ def test_parse_distinct():
     assert parse_distinct(" Rooms ") == ("rooms", None)
     assert parse_distinct("jaccard:0.25") == ("jaccard", 0.25)
     assert parse_distinct("sequence") == ("sequence", None)
-    assert set(DISTINCT) == {"rooms", "components", "sequence", "jaccard"}
+    assert parse_distinct("rooms+homotopy") == ("rooms+homotopy", None)
+    assert set(DISTINCT) == {"rooms+homotopy", "homotopy", "rooms", "components", "sequence", "jaccard"}
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -368,3 +378,168 @@ def test_local_optimality_filter_inside_the_search(method):
     assert [a.local_opt for a in got.routes] == [a.local_opt for a in ref.routes]
     again = alternatives(router, START, GOAL, k=3, method=method, max_stretch=None)
     assert [a.route.cost for a in again.routes] == [a.route.cost for a in ref.routes]
+
+
+# ---------------------------------------------------------------------------
+# Homotopy: routes on different sides of a real obstacle are different
+# ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def open_loop2():
+    """Two corridors around a block, open at their mouths (no doors): not rooms of their own."""
+    return Router(synthetic.corridor_loop(n_corridors=2).free)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_open_corridors_give_two_routes_with_every_method(open_loop2, method):
+    alts = alternatives(open_loop2, START, GOAL, k=3, method=method)
+    assert [corridor_of(a.route) for a in alts.routes] in (["top", "bottom"], ["bottom", "top"])
+    assert alts.obstacles == 1
+    assert sorted(a.h_signature for a in alts.routes) == [(0,), (1,)]  # the ray goes up: the top route crosses it
+    for a in alts.routes:
+        assert a.h_signature == ((1,) if corridor_of(a.route) == "top" else (0,))
+    # ranked by cost; stretch is the cost ratio (>= 1), len_ratio the length ratio
+    assert alts.routes[1].stretch >= 1.0 and alts.routes[0].stretch == 1.0
+    assert alts.routes[1].route.cost >= alts.routes[0].route.cost
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_open_single_corridor_gives_one(method):
+    r = Router(synthetic.corridor_loop(n_corridors=1).free)
+    alts = alternatives(r, START, GOAL, k=3, method=method)
+    assert alts.count == 1 and alts.obstacles == 0
+
+
+def _pillared_hall():
+    free = np.zeros((42, 82), bool)
+    free[1:-1, 1:-1] = True
+    for r in range(8, 36, 9):
+        for c in range(10, 75, 10):
+            free[r:r + 2, c:c + 2] = False  # 2 x 2 pillars, 4 px: below (4 * theta)^2
+    return free
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_pillars_do_not_make_routes_different(method):
+    r = Router(_pillared_hall())
+    alts = alternatives(r, (3.5, 20.5), (78.5, 20.5), k=3, method=method)
+    assert alts.count == 1 and alts.obstacles == 0
+    # counted as obstacles (min_obstacle 1 px^2) the pillars give routes past different sides
+    many = alternatives(r, (3.5, 20.5), (78.5, 20.5), k=3, method=method, min_obstacle=1.0)
+    assert many.obstacles == 28
+    assert len({a.h_signature for a in many.routes}) == many.count
+
+
+def test_h_signature_by_hand():
+    from indoortopo.alternatives import h_signature
+
+    rays = np.array([[2, 3], [2, 6]])
+    over = np.array([[3, 1], [2, 1], [1, 2], [1, 3], [1, 4], [1, 5], [1, 6], [1, 7], [2, 8]])
+    assert h_signature(over, rays).tolist() == [1, 1]
+    back = over[::-1]
+    assert h_signature(back, rays).tolist() == [-1, -1]
+    between = np.array([[3, 1], [2, 1], [1, 2], [1, 3], [1, 4], [2, 5], [3, 5], [4, 5], [5, 6], [5, 7]])
+    assert h_signature(between, rays).tolist() == [1, 0]
+    assert h_signature(between[:1], rays).tolist() == [0, 0]
+
+
+def _block_grid(n=3, block=6, corridor=3):
+    side = n * block + (n + 1) * corridor
+    free = np.zeros((side + 2, side + 2), bool)
+    free[1:-1, 1:-1] = True
+    for i in range(n):
+        for j in range(n):
+            r0 = 1 + corridor + i * (block + corridor)
+            c0 = 1 + corridor + j * (block + corridor)
+            free[r0:r0 + block, c0:c0 + block] = False
+    return free
+
+
+def _classes_within(router, a, b, bound, rays):
+    """Reference: Dijkstra over (pixel, H-signature) states, pruned with the exact distance to b."""
+    import heapq
+
+    from indoortopo.alternatives import h_signature
+
+    free, h = router.pyramid.free, router.pyramid.height
+    rows, cols = free.shape
+    steps = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
+
+    def nbrs(p):
+        r, c = p
+        for k, (dr, dc) in enumerate(steps):
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc] and \
+                    not (dr and dc and not (free[r + dr, c] and free[r, c + dc])):
+                yield router._wtab[k, h[p] + h[rr, cc]], (rr, cc)
+
+    dist, heap = {b: 0.0}, [(0.0, b)]
+    while heap:
+        d, p = heapq.heappop(heap)
+        if d <= dist[p]:
+            for w, q in nbrs(p):
+                if d + w < dist.get(q, math.inf):
+                    dist[q] = d + w
+                    heapq.heappush(heap, (d + w, q))
+    limit = bound * dist[a] * (1 + 1e-9)
+    zero = (0,) * rays.shape[0]
+    best, heap, found = {(a, zero): 0.0}, [(0.0, a, zero)], {}
+    while heap:
+        d, p, sig = heapq.heappop(heap)
+        if d > best[(p, sig)]:
+            continue
+        if p == b:
+            found.setdefault(sig, d / dist[a])
+            continue
+        for w, q in nbrs(p):
+            if d + w + dist[q] <= limit:
+                ns = tuple(int(x + y) for x, y in zip(sig, h_signature(np.array([p, q]), rays)))
+                if d + w < best.get((q, ns), math.inf):
+                    best[(q, ns)] = d + w
+                    heapq.heappush(heap, (d + w, q, ns))
+    return found
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_block_grid_gives_the_homotopy_classes_within_the_bound(method):
+    from indoortopo.alternatives import _workspace
+
+    free = _block_grid()
+    r = Router(free)
+    mid, side = 16, free.shape[0]
+    a, b = (2.5, mid + 0.5), (side - 2.5, mid + 0.5)
+    rays, _ = _workspace(r).obstacles((4 * r.default_theta) ** 2)
+    assert rays.shape[0] == 9
+    for bound in (1.1, 1.25, 1.5):
+        ref = _classes_within(r, (mid, 2), (mid, side - 3), bound, rays)
+        alts = alternatives(r, a, b, k=30, method=method, max_stretch=bound, bound=bound,
+                            max_sharing=None, max_iterations=60, patience=20)
+        got = {x.h_signature: x.stretch for x in alts.routes}
+        assert len(got) == alts.count  # one route per class
+        assert set(got) <= set(ref)    # every route is one of the classes within the bound ...
+        for sig, stretch in got.items():  # ... and no cheaper than the best route of its class
+            assert stretch >= ref[sig] * (1 - 1e-9)
+        if bound < 1.5:                # all of them while the bound is tight (2 classes)
+            assert len(ref) == 2 and set(got) == set(ref)
+        else:                          # 12 classes: the methods find a part (2, 2, 5, 5)
+            assert len(ref) == 12 and 2 <= alts.count <= 12
+
+
+def test_penalty_band_moves_the_next_search_off_the_route():
+    # one wide corridor, no obstacle: the second penalised search must leave the first
+    # route's band (not run one pixel beside it)
+    from indoortopo.alternatives import _workspace
+
+    free = box_free = np.zeros((22, 62), bool)
+    box_free[1:-1, 1:-1] = True
+    r = Router(free)
+    alts = alternatives(r, (2.5, 10.5), (59.5, 10.5), k=2, method="penalty", distinct="jaccard:1",
+                        max_sharing=None, max_stretch=None, band=8.0, max_iterations=2, patience=1,
+                        penalty=4.0)
+    assert alts.band == 4 and alts.searches == 2 and alts.count == 2
+    one, two = (x.route.pixels for x in alts.routes)
+    mid1 = one[np.abs(one[:, 1] - 30) == 0, 0]
+    mid2 = two[np.abs(two[:, 1] - 30) == 0, 0]
+    assert np.abs(mid2[:, None] - mid1[None, :]).min() > 4  # outside the band at the middle
+    assert (_workspace(r).pm == 1.0).all()  # the penalties are undone

@@ -478,3 +478,119 @@ def test_cli_one_free_pixel(tmp_path, capsys):
     assert rc == 2
     assert "1 walkable pixel" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.tif"]
+
+
+# --------------------------------------------------------------------------- one set of rooms
+
+
+@pytest.fixture(scope="module")
+def office_tif(tmp_path_factory):
+    """A furnished synthetic office in metres (EPSG:25832), its rooms run (gpkg + labels), two points."""
+    from indoortopo.jobs import rooms_job
+    from indoortopo import vector
+
+    syn = synthetic.office_floor((300, 400), seed=4, furniture=0.6)
+    t = Affine(0.05, 0, 400000.0, 0, -0.05, 5600000.0)
+    d = tmp_path_factory.mktemp("office")
+    tif = d / "office.tif"
+    io.write_raster(tif, syn.free.astype(np.uint8) * 255, transform=t, crs="EPSG:25832")
+    plan = io.read_floorplan(tif)
+    res = rooms_job(plan)
+    gpkg = d / "rooms.gpkg"
+    io.write_layers(gpkg, vector.room_layers(res.rooms, transform=t, crs=plan.crs))
+    labels = d / "labels.tif"
+    io.write_raster(labels, res.rooms.labels.astype("uint32"), transform=t, crs=plan.crs)
+    rr, cc = np.nonzero(plan.free)
+    far = np.argsort(rr + cc)
+    a, b = far[len(far) // 20], far[-len(far) // 20]
+    pts = [(400000.0 + 0.05 * (cc[i] + 0.5), 5600000.0 - 0.05 * (rr[i] + 0.5)) for i in (a, b)]
+    return plan, res.rooms, gpkg, labels, [(float(x), float(y)) for x, y in pts], tif
+
+
+def _ids_at(labels, route, seg):
+    """Room id under the middle vertex of every non-door segment."""
+    mid = (seg.start + seg.stop) // 2
+    rc = route.pixels[mid]
+    keep = np.array([k != "door" for k in seg.kind])
+    return labels[rc[keep, 0], rc[keep, 1]], seg.room_id[keep]
+
+
+def test_every_command_names_the_rooms_of_the_rooms_layer(office_tif):
+    from indoortopo.alternatives import alternatives_job
+    from indoortopo.guidance import guidance_job
+
+    plan, rooms, gpkg, labels_tif, (a, b), _ = office_tif
+    lab = rooms.labels
+    got = {}
+    for name, given in (("default", None), ("gpkg", gpkg), ("labels", labels_tif), ("Rooms", rooms)):
+        res = route_job(plan, a, b, rooms=given)
+        np.testing.assert_array_equal(res.router.rooms.labels, lab)
+        want, ids = _ids_at(lab, res.route, res.segments)
+        np.testing.assert_array_equal(ids, want)
+        got[name] = (res.segments.room_id.tolist(), res.router.default_theta)
+    assert len(set(map(str, got.values()))) == 1  # the same segments and theta from every source
+    alts = alternatives_job(plan, a, b, k=3, rooms=labels_tif).alternatives
+    for alt in alts.routes:
+        rc = alt.route.pixels
+        seq = lab[rc[:, 0], rc[:, 1]]
+        seq = seq[np.r_[True, seq[1:] != seq[:-1]]]
+        assert alt.rooms == tuple(int(v) for v in seq if v > 0)
+    g = guidance_job(plan, a, b, rooms=gpkg)
+    np.testing.assert_array_equal(g.router.rooms.labels, lab)
+    for ins in g.guidance.instructions:
+        end = g.route.pixels[ins.stop]
+        assert ins.room_id == lab[end[0], end[1]]
+
+
+def test_rooms_default_follows_the_rooms_command_options(office_tif):
+    from indoortopo.jobs import rooms_job
+
+    plan, rooms, *_ = office_tif
+    plain = rooms_job(plan, openings=False, furniture=False).rooms
+    r = Router(plan, room_options={"openings": False, "furniture": False})
+    np.testing.assert_array_equal(r.rooms.labels, plain.labels)
+    assert not np.array_equal(plain.labels, rooms.labels)  # the options matter on this plan
+
+
+def test_rooms_that_do_not_fit_the_plan(office_tif, tmp_path):
+    plan, rooms, gpkg, labels_tif, (a, b), _ = office_tif
+    with pytest.raises(ArgumentError, match=r"rooms labels has 10 x 10 pixels, the plan 300 x 400"):
+        Router(plan, rooms=np.ones((10, 10), np.int32))
+    holes = rooms.labels.copy()
+    holes[plan.free] = 0
+    with pytest.raises(ArgumentError, match=r"gives no room to .* walkable pixels .*another plan"):
+        Router(plan, rooms=holes)
+    shifted = tmp_path / "shifted.tif"
+    io.write_raster(shifted, rooms.labels.astype("uint32"),
+                    transform=Affine(0.05, 0, 400001.0, 0, -0.05, 5600000.0), crs=plan.crs)
+    with pytest.raises(ArgumentError, match=r"is on the grid .*, the plan on"):
+        Router(plan, rooms=shifted)
+    other = tmp_path / "other.tif"
+    io.write_raster(other, rooms.labels.astype("uint32"), transform=plan.transform, crs="EPSG:3035")
+    with pytest.raises(ArgumentError, match=r"in the CRS EPSG:3035, the plan in another"):
+        Router(plan, rooms=other)
+    with pytest.raises(ArgumentError, match="room_options segment the plan"):
+        Router(plan, rooms=rooms, room_options={"openings": False})
+
+
+def test_cli_route_with_rooms_and_labels(office_tif, tmp_path, capsys):
+    import geopandas as gpd
+
+    plan, rooms, gpkg, labels_tif, (a, b), tif = office_tif
+    base = ["route", str(tif), "--from", repr(a[0]), repr(a[1]), "--to", repr(b[0]), repr(b[1]),
+            "--segments", "-q"]
+    outs = []
+    for extra in ([], ["--rooms", str(gpkg)], ["--labels", str(labels_tif)]):
+        out = tmp_path / f"r{len(outs)}.gpkg"
+        assert main(base + extra + ["-o", str(out)]) == 0
+        outs.append(gpd.read_file(out, layer="segments")["room_id"].tolist())
+    assert outs[0] == outs[1] == outs[2]
+    out = tmp_path / "bad.gpkg"
+    assert main(base + ["--rooms", str(gpkg), "--labels", str(labels_tif), "-o", str(out)]) == 2
+    assert "give --rooms or --labels, not both" in capsys.readouterr().err
+    assert main(base + ["--labels", str(labels_tif), "--no-openings", "-o", str(out)]) == 2
+    assert "with --labels the rooms are already made" in capsys.readouterr().err
+    wrong = tmp_path / "wrong.tif"
+    io.write_raster(wrong, np.ones((5, 5), np.uint32), transform=plan.transform, crs=plan.crs)
+    assert main(base + ["--labels", str(wrong), "-o", str(out)]) == 2
+    assert "--labels raster" in capsys.readouterr().err and not out.exists()

@@ -293,3 +293,51 @@ def penalised_cost(hp, wtab, width, path, pm, lab, cm):
             fv *= cm[lab[v]]
         total += wtab[k, hp[u] + hp[v]] * 0.5 * (fu + fv)
     return total
+
+
+
+@_jit
+def _band_walk(hp, width, path, radius, cap, mark, stamp, out):
+    """Visit the band once (see :func:`band_pixels`); store into ``out`` when it is not empty."""
+    n = hp.shape[0]
+    store = out.shape[0] > 0
+    count = 0
+    for i in range(path.shape[0]):
+        p = path[i]
+        pc = p % width
+        r = radius
+        if r < 0:
+            r = min(np.int64(hp[p]), cap)
+        c0 = max(-r, -pc)
+        c1 = min(r, width - 1 - pc)
+        for dr in range(-r, r + 1):
+            base = p + dr * width
+            if base < 0 or base >= n:
+                continue
+            for dc in range(c0, c1 + 1):
+                q = base + dc
+                if hp[q] == 0 or mark[q] == stamp:
+                    continue
+                mark[q] = stamp
+                if store:
+                    out[count] = q
+                count += 1
+    return count
+
+
+@_jit
+def band_pixels(hp, width, path, radius, cap, mark, stamp):
+    """Flat indices of the free pixels of the band around ``path``, each once.
+
+    The band holds every free pixel within chessboard distance ``r`` of a
+    path pixel, ``r = radius`` when ``radius >= 0``, else the path pixel's
+    own height (its clearance: across a corridor the band then reaches from
+    wall to wall) capped at ``cap``.  ``mark`` (int32, n) records visits
+    with the stamps ``stamp`` and ``stamp + 1`` (two passes: count, then
+    fill); the caller's next stamp must be above ``stamp + 1``.
+    """
+    empty = np.empty(0, np.int64)
+    count = _band_walk(hp, width, path, radius, cap, mark, stamp, empty)
+    out = np.empty(count, np.int64)
+    _band_walk(hp, width, path, radius, cap, mark, stamp + 1, out)
+    return out

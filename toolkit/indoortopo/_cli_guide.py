@@ -2,7 +2,7 @@
 
 import argparse
 
-from ._cli_route import add_endpoints, endpoints
+from ._cli_route import add_endpoints, add_room_options, endpoints, room_inputs
 from .errors import ArgumentError
 
 __all__ = ["add_parser"]
@@ -48,6 +48,7 @@ def add_parser(subparsers, reading_options):
                    help="largest distance (map units) a point in a wall is moved (default 5 pixels)")
     p.add_argument("-o", "--output", required=True, metavar="STEPS.gpkg",
                    help="output .gpkg, .shp or folder")
+    add_room_options(p)
     p.add_argument("--text", metavar="STEPS.txt", help="write the instructions as text")
     p.add_argument("--json", metavar="STEPS.json", help="write the instructions as JSON")
     p.add_argument("--map", metavar="SCHEMATIC.png", help="write the schematic map (.png or .svg)")
@@ -63,6 +64,7 @@ def run(args, progress):
     start, goal, via = endpoints(args)
     if args.max_instructions < 1:
         raise ArgumentError(f"--max-instructions must be at least 1, got {args.max_instructions}")
+    rooms, room_options = room_inputs(args)
     io.check_output_path(args.output, "vector")
     if args.text:
         io.check_output_path(args.text, "text")
@@ -74,7 +76,7 @@ def run(args, progress):
     plan = _read(args)
     result = guidance_job(plan, start, goal, via=via, max_instructions=args.max_instructions,
                           weighting=args.weighting, snap_tolerance=args.snap_tolerance,
-                          progress=progress)
+                          rooms=rooms, room_options=room_options, progress=progress)
     g = result.guidance
     # everything is computed (and the map rendered) before the first file is written
     image = render_map(result.router, result.route, g, fmt=fmt) if fmt else None

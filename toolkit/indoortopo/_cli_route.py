@@ -28,13 +28,16 @@ examples:
 alternative routes:
   --alternatives K writes layer 'alternatives' instead: up to K really different
   routes (the optimal one first; rank, length, stretch, sharing, max_share,
-  local_opt, method, components and rooms crossed).  --method penalty-topology
-  (default) penalises whole corridors/rooms a route used; penalty only its
-  pixels; plateau / plateau-height combine a forward and a backward tree
-  (plain / height weighting).  --distinct rooms (default) | components:TAU |
-  sequence:TAU | jaccard:J says when two routes are different; --tau sets the
-  component layer for penalty-topology and jaccard (default: from the doors).
-  --max-stretch (default 1.25), --max-sharing (0.8), --min-local-opt filter.
+  local_opt, method, components and rooms crossed, h_sig).  --method
+  penalty-topology (default) penalises whole corridors/rooms a route used and a
+  band around it; penalty only the band (--penalty-band W, width); plateau /
+  plateau-height combine a forward and a backward tree (plain / height
+  weighting).  --distinct rooms+homotopy (default: the other side of a real
+  obstacle of at least --min-obstacle, or other rooms) | homotopy | rooms |
+  components:TAU | sequence:TAU | jaccard:J says when two routes are
+  different; --tau sets the component layer for penalty-topology and jaccard
+  (default: from the doors).  --max-stretch (cost / optimal cost, default
+  1.25), --max-sharing (0.8), --min-local-opt filter.
   indoortopo route floor2.tif --from 10 20 --to 50 20 --alternatives 3 \\
       --method plateau-height --distinct rooms --max-stretch 1.4 -o alt.gpkg"""
 
@@ -66,6 +69,7 @@ def add_parser(subparsers, reading_options):
                    help="segment by the threshold components of layer N instead of by rooms")
     p.add_argument("--theta", type=int, metavar="N",
                    help="bottleneck threshold in layers (default: 1.25 x the median door clearance of the plan)")
+    add_room_options(p)
     p.add_argument("--profile", metavar="PROFILE.png", help="write the height profile plot")
     p.add_argument("--table", metavar="PROFILE.csv", help="write the height profile table")
     g = p.add_argument_group("alternative routes")
@@ -74,10 +78,18 @@ def add_parser(subparsers, reading_options):
     g.add_argument("--method", default="penalty-topology",
                    choices=("penalty", "penalty-topology", "plateau", "plateau-height"),
                    help="how candidates are generated (default: penalty-topology)")
-    g.add_argument("--distinct", default="rooms", metavar="RULE",
-                   help="rooms | components:TAU | sequence:TAU | jaccard:J (default: rooms)")
+    g.add_argument("--distinct", default="rooms+homotopy", metavar="RULE",
+                   help="rooms+homotopy | homotopy | rooms | components:TAU | sequence:TAU | jaccard:J "
+                        "(default: rooms+homotopy: other side of a real obstacle, or other rooms)")
+    g.add_argument("--min-obstacle", type=float, metavar="AREA",
+                   help="smallest obstacle (m2 on a plan in metres, else map units squared) whose "
+                        "sides make routes different (default (4 x theta)^2 pixels: not pillars "
+                        "or furniture)")
+    g.add_argument("--penalty-band", type=float, metavar="W",
+                   help="width (m / map units) of the band the penalty methods penalise around "
+                        "each route (default: wall to wall across corridors)")
     g.add_argument("--max-stretch", type=float, default=1.25, metavar="S",
-                   help="largest length / optimal length of an alternative (default 1.25; 0: no limit)")
+                   help="largest cost / optimal cost of an alternative (default 1.25; 0: no limit)")
     g.add_argument("--max-sharing", type=float, default=0.8, metavar="F",
                    help="largest shared length / own length with a kept route (default 0.8; 1: no limit)")
     g.add_argument("--min-local-opt", type=float, metavar="L",
@@ -85,6 +97,44 @@ def add_parser(subparsers, reading_options):
     reading_options(p)
     p.set_defaults(run=run)
     return p
+
+
+def add_room_options(p):
+    """Add --rooms, --labels and the segmentation options of ``indoortopo rooms`` (see :func:`room_inputs`)."""
+    g = p.add_argument_group(
+        "rooms", "the rooms named in segments, alternatives and guidance: by default the plan is "
+                 "segmented exactly as 'indoortopo rooms' segments it with the same options, so the "
+                 "room ids are those of its rooms layer; or give that earlier result")
+    g.add_argument("--rooms", metavar="ROOMS.gpkg",
+                   help="rooms layer of an earlier 'indoortopo rooms' run on this plan (GeoPackage "
+                        "with layer 'rooms', or a rooms shapefile)")
+    g.add_argument("--labels", metavar="LABELS.tif",
+                   help="room label raster (--labels) of an earlier 'indoortopo rooms' run on this plan")
+    g.add_argument("--room-method", default=None, choices=("merge", "paper"),
+                   help="room method, as 'indoortopo rooms --method' (default merge)")
+    g.add_argument("--openings", action=argparse.BooleanOptionalAction, default=None,
+                   help="as 'indoortopo rooms --openings' (default: on for a plan in metres)")
+    g.add_argument("--furniture", action=argparse.BooleanOptionalAction, default=None,
+                   help="as 'indoortopo rooms --furniture' (default: as --openings)")
+
+
+def room_inputs(args):
+    """``(rooms, room_options)`` for the jobs from the options of :func:`add_room_options`."""
+    from ._room_input import Named
+
+    if args.rooms and args.labels:
+        raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")
+    given = "--rooms" if args.rooms else "--labels" if args.labels else None
+    options = {k: v for k, v in (("method", args.room_method), ("openings", args.openings),
+                                 ("furniture", args.furniture)) if v is not None}
+    if given:
+        if options:
+            flags = [f for f, v in (("--room-method", args.room_method), ("--openings", args.openings),
+                                    ("--furniture", args.furniture)) if v is not None]
+            raise ArgumentError(f"{' '.join(flags)} segment the plan; with {given} the rooms are already "
+                                f"made, leave {' '.join(flags)} out")
+        return Named(args.rooms or args.labels, given), None
+    return None, options or None
 
 
 def add_endpoints(p):
@@ -133,6 +183,7 @@ def run(args, progress):
         return _run_alternatives(args, progress, start, goal, via)
     if args.tau is not None and not args.segments:
         raise ArgumentError("--tau chooses how --segments are cut; give --segments too")
+    rooms, room_options = room_inputs(args)
     io.check_output_path(args.output, "vector")
     if args.profile:
         io.check_output_path(args.profile, "png")
@@ -145,7 +196,7 @@ def run(args, progress):
     result = route_job(plan, start, goal, via=via, weighting=args.weighting, blend=args.blend,
                        corner_cutting=args.corner_cutting, snap_tolerance=args.snap_tolerance,
                        segments=args.segments, profile=want_profile, theta=args.theta,
-                       tau=args.tau, progress=progress)
+                       tau=args.tau, rooms=rooms, room_options=room_options, progress=progress)
     # everything is computed (and the plot rendered) before the first file is written
     png = _profile_png_bytes(result.profile) if args.profile else None
     csv = profile_csv(result.profile, result.route, transform=plan.transform) if args.table else None
@@ -193,18 +244,22 @@ def _run_alternatives(args, progress, start, goal, via):
     options["max_stretch"] = None if args.max_stretch == 0 else args.max_stretch
     options["max_sharing"] = None if args.max_sharing == 1 else args.max_sharing
     options["min_local_opt"] = args.min_local_opt
+    options["min_obstacle"] = args.min_obstacle
+    options["band"] = args.penalty_band
+    rooms, room_options = room_inputs(args)
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.plan}")
     from .cli import _read
     plan = _read(args)
     result = alternatives_job(plan, start, goal, k=args.alternatives, weighting=args.weighting,
                               blend=args.blend, corner_cutting=args.corner_cutting,
-                              snap_tolerance=args.snap_tolerance, progress=progress, **options)
+                              snap_tolerance=args.snap_tolerance, rooms=rooms,
+                              room_options=room_options, progress=progress, **options)
     written = io.write_layers(args.output, result.layers)
     alts = result.alternatives
-    parts = [f"#{a.rank} {a.length:.6g} (stretch {a.stretch:.3f}, sharing {a.sharing:.2f})"
-             for a in alts.routes]
-    print(f"{alts.count} of {args.alternatives} routes ({args.method}, distinct by {args.distinct}): "
-          + "; ".join(parts))
+    parts = [f"#{a.rank} {a.length:.6g} (stretch {a.stretch:.3f}, length x{a.len_ratio:.3f}, "
+             f"sharing {a.sharing:.2f})" for a in alts.routes]
+    print(f"{alts.count} of {args.alternatives} routes ({args.method}, distinct by {args.distinct}; "
+          f"{alts.searches} searches): " + "; ".join(parts))
     progress(1.0, "wrote " + ", ".join(str(w) for w in written))
     return result

@@ -77,7 +77,7 @@ __all__ = ["METHODS", "DISTINCT", "Alternative", "Alternatives", "AlternativesRe
 METHODS = ("penalty", "penalty-topology", "plateau", "plateau-height")
 """Names of the candidate-generation methods."""
 
-DISTINCT = ("rooms", "components", "sequence", "jaccard")
+DISTINCT = ("rooms+homotopy", "homotopy", "rooms", "components", "sequence", "jaccard")
 """Names of the candidate-selection rules."""
 
 _TIE = 1e-9  # relative tolerance of the local-optimality test
@@ -103,9 +103,10 @@ class Alternative:
         Penalty: the search that found it (1 = the optimal route); plateau:
         the rank of its plateau by length (0 = the optimal route).
     stretch : float
-        Length / length of the optimal route.
-    cost_ratio : float
-        Cost / cost of the optimal route (the stretch in the optimised metric).
+        Cost / cost of the optimal route (>= 1; what ``max_stretch`` limits).
+    len_ratio : float
+        Length / length of route #1 (may be below 1: the optimal route in
+        cost keeps off the walls and can be longer than a detour).
     sharing : float
         Length shared with the optimal route / own length (1.0 for rank 1).
     max_sharing : float
@@ -118,6 +119,9 @@ class Alternative:
         ``tau``: wall margins, doors) counts as part of the nearest one.
     rooms : tuple of int
         Room labels crossed, in route order (empty when rooms were not used).
+    h_signature : tuple of int
+        Signed crossings of the ray of every obstacle counted (see
+        :func:`h_signature`, :attr:`Alternatives.obstacles`).
     """
 
     route: Route
@@ -125,12 +129,13 @@ class Alternative:
     method: str
     iteration: int
     stretch: float
-    cost_ratio: float
+    len_ratio: float
     sharing: float
     max_sharing: float
     local_opt: float
     components: tuple
     rooms: tuple
+    h_signature: tuple = ()
 
     @property
     def length(self):
@@ -166,6 +171,12 @@ class Alternatives:
         Pixels settled by all searches.
     sharing : ndarray of float64, shape (m, m)
         ``sharing[i, j]``: length of route i shared with route j / length of i.
+    obstacles : int
+        Obstacles counted by the homotopy rule (blocked pieces surrounded by
+        walkable space of at least ``min_obstacle``).
+    band : int
+        Penalty methods: half-width of the penalty band in pixels (-1: each
+        route pixel's clearance, capped).
     """
 
     routes: tuple
@@ -180,10 +191,17 @@ class Alternatives:
     checks: int
     settled: int
     sharing: np.ndarray = field(repr=False)
+    obstacles: int = 0
+    band: int = 0
 
     @property
     def count(self):
         return len(self.routes)
+
+    @property
+    def searches_per_route(self):
+        """Shortest-path searches per alternative found (beyond route #1); inf when none."""
+        return self.searches / (self.count - 1) if self.count > 1 else math.inf
 
     @property
     def shortest(self):
@@ -196,7 +214,7 @@ class Alternatives:
 
 
 def parse_distinct(text):
-    """Split a CLI selection rule ``rooms | components:TAU | sequence:TAU | jaccard:J``.
+    """Split a CLI selection rule ``rooms+homotopy | homotopy | rooms | components:TAU | sequence:TAU | jaccard:J``.
 
     Returns
     -------
@@ -213,9 +231,9 @@ def parse_distinct(text):
     name = name.strip().lower()
     _validate.choice(name, DISTINCT, "distinct")
     value = value.strip()
-    if name == "rooms":
+    if name in ("rooms", "homotopy", "rooms+homotopy"):
         if value:
-            raise ArgumentError(f"distinct 'rooms' takes no value, got {text!r}")
+            raise ArgumentError(f"distinct {name!r} takes no value, got {text!r}")
         return name, None
     if name == "jaccard":
         if not value:
@@ -279,6 +297,55 @@ class _Workspace:
         self.labels = {}
         self.rooms = None
         self.wtabs = {}
+        self.obstacles_cache = {}
+        self.mark = None
+        self.stamp = 0
+        self.band_allow = None
+
+    def next_stamp(self):
+        """A fresh stamp for the band kernel's visit marks."""
+        if self.mark is None:
+            self.mark = np.zeros(self.n, np.int32)
+        self.stamp += 2  # band_pixels uses two stamps
+        if self.stamp >= 2 ** 31 - 3:
+            self.mark[:] = 0
+            self.stamp = 1
+        return self.stamp
+
+    def band(self, path, radius, cap=0):
+        """Flat indices of the band of ``radius`` pixels around ``path`` (-1: clearance up to ``cap``)."""
+        r = self.router
+        return _ak.band_pixels(r._hp, r._width, path, radius, cap, self.mark, self.next_stamp())
+
+    def obstacles(self, min_px):
+        """(row, col) of the ray start of every obstacle of at least ``min_px`` blocked pixels.
+
+        Obstacles are the connected blocked pieces that the walkable space
+        surrounds (not touching the plan's border, where every wall
+        attached to the outer wall belongs).  The ray of an obstacle runs
+        up the column line ``x = col`` (pixel edge) from its topmost,
+        leftmost pixel's top-left corner at ``y = row``.
+        """
+        if min_px not in self.obstacles_cache:
+            pyr = self.router.pyramid
+            blocked = np.ones((pyr.shape[0] + 2, pyr.shape[1] + 2), bool)
+            blocked[1:-1, 1:-1] = ~pyr.free
+            # without corner cutting, diagonally touching blocked pixels close the gap between them
+            structure = None if self.router.corner_cutting else np.ones((3, 3), bool)
+            lab, count = ndimage.label(blocked, structure=structure)
+            outer = lab[0, 0]
+            area = np.bincount(lab.ravel(), minlength=count + 1)
+            keep = np.flatnonzero(area >= max(min_px, 1))
+            keep = keep[(keep != outer) & (keep != 0)]
+            if keep.size:
+                flat = np.arange(lab.size, dtype=np.int64).reshape(lab.shape)
+                first = np.asarray(ndimage.minimum(flat, lab, keep), dtype=np.int64).reshape(-1)
+                w = lab.shape[1]
+                rays = np.stack([first // w - 1, first % w - 1], axis=1)
+            else:
+                rays = np.zeros((0, 2), np.int64)
+            self.obstacles_cache[min_px] = (rays, area[keep].astype(np.int64))
+        return self.obstacles_cache[min_px]
 
     def tree(self, i):
         while len(self.trees) <= i:
@@ -385,7 +452,7 @@ def _workspace(router):
 
 class _Candidate:
     __slots__ = ("path", "cost", "cum", "length", "edges", "elen", "comps", "rooms", "key",
-                 "iteration", "local_opt", "index")
+                 "iteration", "local_opt", "index", "hsig", "major")
 
     def __init__(self, path, iteration):
         self.path = path
@@ -396,7 +463,7 @@ class _Candidate:
 class _Query:
     """State of one alternatives query."""
 
-    def __init__(self, router, ws, src, dst, tau, distinct, use_rooms):
+    def __init__(self, router, ws, src, dst, tau, distinct, use_rooms, min_px, sliver):
         self.r = router
         self.ws = ws
         self.src, self.dst = src, dst
@@ -404,6 +471,8 @@ class _Query:
         self.distinct = distinct
         self.lab, _ = ws.flat_labels(tau)
         self.room_flat = ws.room_labels() if use_rooms else None
+        self.rays, _ = ws.obstacles(min_px)
+        self.sliver = sliver
         self.checks = 0
         self.settled = 0
         w = router._width
@@ -423,8 +492,21 @@ class _Query:
         c.edges = np.minimum(path[:-1], path[1:]) * self.ws.n + np.maximum(path[:-1], path[1:])
         c.comps = _runs(self.lab[path])
         c.rooms = _runs(self.room_flat[path]) if self.room_flat is not None else ()
+        w = r._width
+        c.hsig = tuple(int(v) for v in h_signature(np.stack([path // w - 1, path % w - 1], axis=1),
+                                                   self.rays))
+        if self.room_flat is not None:
+            # rooms the route really crosses: a sliver (a corner cut, a few pixels) does not count
+            ids, n = np.unique(self.room_flat[path], return_counts=True)
+            c.major = frozenset(int(i) for i, m in zip(ids, n) if i > 0 and m >= self.sliver)
+        else:
+            c.major = frozenset()
         if self.distinct == "rooms":
-            c.key = frozenset(c.rooms)
+            c.key = c.major
+        elif self.distinct == "homotopy":
+            c.key = c.hsig
+        elif self.distinct == "rooms+homotopy":
+            c.key = (c.hsig, c.major)
         elif self.distinct == "sequence":
             c.key = c.comps
         else:
@@ -467,6 +549,62 @@ class _Query:
         return best
 
 
+def h_signature(rc, rays):
+    """Signed crossings of a pixel path with the ray of every obstacle (its H-signature).
+
+    Parameters
+    ----------
+    rc : ndarray of int, shape (n, 2)
+        (row, col) of the path's pixels; the path runs through their centres.
+    rays : ndarray of int, shape (m, 2)
+        (row, col) of each obstacle's ray start; the ray is the line
+        ``x = col`` for ``y < row`` (pixel edges, y down).
+
+    Returns
+    -------
+    ndarray of int64, shape (m,)
+        +1 per crossing from left to right, -1 per crossing back.  Two routes
+        with the same ends pass every obstacle on the same side exactly when
+        their signatures are equal (their homology class in the plane minus
+        the obstacles).
+
+    References
+    ----------
+    .. [1] S. Bhattacharya, V. Kumar, M. Likhachev, "Search-based path
+       planning with homotopy class constraints", AAAI 2010.
+       :doi:`10.1609/aaai.v24i1.7735`
+
+    Examples
+    --------
+    >>> rays = np.array([[2, 3]])  # an obstacle whose top-left pixel is (2, 3)
+    >>> over = np.array([[3, 1], [2, 1], [1, 1], [1, 2], [1, 3], [1, 4], [2, 4], [3, 4]])
+    >>> under = np.array([[3, 1], [4, 1], [5, 1], [5, 2], [5, 3], [5, 4], [4, 4], [3, 4]])
+    >>> h_signature(over, rays).tolist(), h_signature(under, rays).tolist()
+    ([1], [0])
+    """
+    rc = np.asarray(rc, dtype=np.int64)
+    out = np.zeros(rays.shape[0], np.int64)
+    if rays.shape[0] == 0 or rc.shape[0] < 2:
+        return out
+    c1, c2 = rc[:-1, 1], rc[1:, 1]
+    moving = np.flatnonzero(c1 != c2)
+    if moving.size == 0:
+        return out
+    x = np.maximum(c1[moving], c2[moving])       # the column line crossed
+    sign = (c2[moving] - c1[moving])
+    y2 = rc[moving, 0] + rc[moving + 1, 0] + 1   # twice the row where it is crossed
+    order = np.argsort(rays[:, 1], kind="stable")
+    cols = rays[order, 1]
+    lo = np.searchsorted(cols, x, side="left")
+    hi = np.searchsorted(cols, x, side="right")
+    for i in np.flatnonzero(hi > lo):
+        for j in range(lo[i], hi[i]):
+            k = order[j]
+            if y2[i] < 2 * rays[k, 0]:
+                out[k] += sign[i]
+    return out
+
+
 def _edge_runs(mask):
     m = np.asarray(mask, dtype=np.int8)
     d = np.diff(np.r_[0, m, 0])
@@ -499,7 +637,7 @@ def _select(q, pool, *, k, distinct, jaccard, max_stretch, max_sharing, min_loca
     ok = [first]
     rest = []
     for c in pool[1:]:
-        if max_stretch is not None and c.length > max_stretch * first.length * (1 + _TIE):
+        if max_stretch is not None and c.cost > max_stretch * first.cost * (1 + _TIE):
             continue
         rest.append(c)
     if distinct != "jaccard":
@@ -530,10 +668,10 @@ def _select(q, pool, *, k, distinct, jaccard, max_stretch, max_sharing, min_loca
 # ---------------------------------------------------------------------------
 
 
-def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinct="rooms",
+def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinct="rooms+homotopy",
                  tau=None, jaccard=0.5, max_stretch=1.25, max_sharing=0.8, min_local_opt=None,
-                 local_t=0.25, penalty=1.5, max_iterations=None, patience=3, bound=1.3,
-                 max_candidates=200, progress=None):
+                 local_t=0.25, penalty=1.5, band=None, min_obstacle=None, max_iterations=None,
+                 patience=3, bound=1.3, max_candidates=200, progress=None):
     """Up to ``k`` really different routes from ``start`` to ``goal``.
 
     Parameters
@@ -546,9 +684,13 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
         Routes wanted, the optimal one included.
     method : {"penalty", "penalty-topology", "plateau", "plateau-height"}
         Candidate generation; see the module docstring.
-    distinct : {"rooms", "components", "sequence", "jaccard"} or str
+    distinct : {"rooms+homotopy", "homotopy", "rooms", "components", "sequence", "jaccard"} or str
         Selection rule; also the CLI forms ``"components:TAU"``,
-        ``"sequence:TAU"``, ``"jaccard:J"``.
+        ``"sequence:TAU"``, ``"jaccard:J"``.  Default ``"rooms+homotopy"``:
+        two routes are different when they pass a real obstacle on
+        different sides (H-signature) or cross different rooms (rooms the
+        route spends fewer than ``2 * tau`` pixels in are slivers and do
+        not count).
     tau : int, optional
         Layer of the threshold components (selection and the
         topology-aware penalty).  Default: the router's ``default_theta``
@@ -558,7 +700,7 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
         Largest Jaccard similarity of component sets to a kept route
         (``distinct="jaccard"``).
     max_stretch : float or None
-        Largest length / optimal length of a kept route (Abraham: 1.25).
+        Largest cost / optimal cost of a kept route (Abraham: 1.25).
     max_sharing : float or None
         Largest shared length / own length with any kept route (Abraham: 0.8).
     min_local_opt : float or None
@@ -569,6 +711,18 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
         (Abraham: T = 0.25).
     penalty : float
         Weight factor (> 1) of the penalty methods.
+    band : float, optional
+        Penalty methods: width (map units; metres on a plan in metres) of
+        the band around each route whose pixels are penalised, so that the
+        next search cannot run one pixel beside it.  Default: at every
+        route pixel the band reaches as far as its clearance (wall to wall
+        across a corridor), at most ``4 * tau`` pixels.
+    min_obstacle : float, optional
+        Smallest area (map units squared; m² on a plan in metres) of a
+        blocked piece surrounded by walkable space that the homotopy rule
+        counts: pillars and furniture below it do not make routes
+        different.  Default ``(4 * tau)²`` pixels (about 5 m² with 0.9 m
+        doors at 5 cm pixels).
     max_iterations : int, optional
         Penalty methods: most searches (default ``4 * k + 2``).
     patience : int
@@ -619,19 +773,25 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
     penalty = _fraction(penalty, "penalty", low=1.0, allow_none=False)
     if penalty <= 1.0 and method.startswith("penalty"):
         raise ArgumentError(f"penalty must be > 1 for method {method!r}, got {penalty}")
+    band = _fraction(band, "band")
+    min_obstacle = _fraction(min_obstacle, "min_obstacle")
     max_iterations = 4 * k + 2 if max_iterations is None else _count(max_iterations, "max_iterations")
     patience = _count(patience, "patience", low=0)
     bound = _fraction(bound, "bound", low=1.0, allow_none=False)
     max_candidates = _count(max_candidates, "max_candidates")
     prog = _validate.Progress(progress)
     tau = router.default_theta if tau is None else _validate.level(tau, "tau")
+    px_area = abs(router.transform.determinant)
+    min_px = (4 * max(tau, 1)) ** 2 if min_obstacle is None else int(math.ceil(min_obstacle / px_area))
+    radius = -1 if band is None else int(round(0.5 * band / router.pixel_size))
 
     prog(0.0, "optimal route")
     points, src, dst = _ends(router, start, goal)
     ws = _workspace(router)
     r = router
     with ws.lock:
-        q = _Query(router, ws, src, dst, tau, name, use_rooms=True)
+        q = _Query(router, ws, src, dst, tau, name, use_rooms=True, min_px=min_px,
+                   sliver=2 * max(tau, 1))
         if ws.allow is None:
             ws.allow = np.zeros(ws.n, np.uint8)
         # phase 1: the optimal route (forward search up to the goal, tree kept)
@@ -651,14 +811,14 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
             if method.startswith("penalty"):
                 searches, candidates = _penalty(q, pool, (flo, fhi, d), topology=method == "penalty-topology",
                                                 penalty=penalty, max_iterations=max_iterations,
-                                                patience=patience,
+                                                patience=patience, radius=radius, cap=4 * max(tau, 1),
                                                 bound=bound, sel=sel, prog=prog)
                 iterations, evaluated = searches, len(pool)
             else:
                 weighting = "plain" if method == "plateau" else "height"
                 candidates, evaluated, searches = _plateau(
                     q, pool, (flo, fhi, d), weighting=weighting, bound=bound,
-                    max_candidates=max_candidates, sel=sel, prog=prog)
+                    max_candidates=max_candidates, sel=sel, prog=prog, radius=4 * max(tau, 1))
                 iterations = 1
         finally:
             ws.release(0, *ws.range0)
@@ -679,14 +839,16 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
         others = np.delete(share[i], i)
         routes.append(Alternative(
             route=route, rank=i + 1, method=method, iteration=c.iteration,
-            stretch=c.length / first.length, cost_ratio=c.cost / first.cost,
+            stretch=c.cost / first.cost, len_ratio=c.length / first.length,
             sharing=float(share[i, 0]), max_sharing=float(others.max()) if others.size else 0.0,
-            local_opt=float(c.local_opt), components=c.comps, rooms=c.rooms))
+            local_opt=float(c.local_opt), components=c.comps, rooms=c.rooms,
+            h_signature=c.hsig))
     prog(1.0, f"{len(routes)} of {k} routes")
     return Alternatives(routes=tuple(routes), method=method, distinct=name, tau=int(tau), k=k,
                         iterations=int(iterations), searches=int(searches),
                         candidates=int(candidates), evaluated=int(evaluated),
-                        checks=int(q.checks), settled=int(q.settled), sharing=share)
+                        checks=int(q.checks), settled=int(q.settled), sharing=share,
+                        obstacles=int(q.rays.shape[0]), band=int(radius))
 
 
 def _ends(router, start, goal):
@@ -725,10 +887,12 @@ def _corridor(q, wtab, delta, phase1, bound):
     return blo, bhi, limit, size
 
 
-def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, bound, sel, prog):
+def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, radius, cap, bound,
+             sel, prog):
     r, ws = q.r, q.ws
     if ws.pm is None:
         ws.pm = np.ones(ws.n, np.float64)
+    ws.next_stamp()  # the visit marks exist
     pm, allow = ws.pm, ws.allow
     blo, bhi, _, _ = _corridor(q, r._wtab, r._delta, phase1, bound)
     db = ws.tree(1)[0]
@@ -749,9 +913,10 @@ def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, bo
             kept = now
             if idle > patience:
                 break
-            pm[c.path] *= penalty
-            touched.append(c.path)
-            pmax = max(pmax, float(pm[c.path].max()))
+            idx = ws.band(c.path, radius, cap)
+            pm[idx] *= penalty
+            touched.append(idx)
+            pmax = max(pmax, float(pm[idx].max()) if idx.size else pmax)
             if topology:
                 hit = [x for x in set(c.comps) if x not in fixed]
                 if hit:
@@ -777,14 +942,42 @@ def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, bo
             c = q.make(path, searches)
             pool.append(c)
     finally:
-        for p in touched:
-            pm[p] = 1.0
+        for idx in touched:
+            pm[idx] = 1.0
         allow[blo:bhi + 1] = 0
         ws.release(1, blo, bhi)
     return searches, searches
 
 
-def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog):
+def _refine(q, c, radius):
+    """The best route of the router's weighting inside a band of ``radius`` pixels around ``c``.
+
+    Returns (candidate or None, settled): None when the band holds no
+    route or the route passes an obstacle on another side (a band can
+    reach over a thin wall).
+    """
+    r, ws = q.r, q.ws
+    if ws.band_allow is None:
+        ws.band_allow = np.zeros(ws.n, np.uint8)
+    allow = ws.band_allow
+    ws.next_stamp()  # the visit marks exist
+    idx = ws.band(c.path, radius)
+    allow[idx] = 1
+    try:
+        found, lo, hi, settled, _ = ws.run(2, r._wtab, r._delta, q.src, q.dst, allow=allow, keep=True)
+        path = _rk.trace(ws.tree(2)[1], r._width, q.src, q.dst) if found else None
+        ws.release(2, lo, hi)
+    finally:
+        allow[idx] = 0
+    if path is None:
+        return None, settled
+    better = q.make(path, c.iteration)
+    if better.hsig != c.hsig or better.cost >= c.cost:
+        return None, settled
+    return better, settled
+
+
+def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, radius):
     r, ws = q.r, q.ws
     wtab, delta = ws.wtab(weighting)
     searches = 1
@@ -814,11 +1007,22 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog):
         order = np.argsort(-pcost, kind="stable")[:max_candidates]
         prog(0.7, f"{first.shape[0]} plateaus")
         evaluated = 1
+        seen = {pool[0].key}
         for rank, i in enumerate(order, start=1):
             b = int(last[i])
             fwd = _rk.trace(pf, r._width, q.src, b)
             back = _rk.trace(pb, r._width, q.dst, b)[::-1]
-            pool.append(q.make(np.concatenate([fwd, back[1:]]), rank))
+            c = q.make(np.concatenate([fwd, back[1:]]), rank)
+            if wtab is not r._wtab and c.key not in seen:
+                # a plain-weighted via path hugs the walls: pull it to the middle of its
+                # corridors by a search of the router's weighting in a band around it
+                better, n_settled = _refine(q, c, radius)
+                searches += 1
+                q.settled += n_settled
+                if better is not None:
+                    c = better
+            seen.add(c.key)
+            pool.append(c)
             evaluated += 1
             if evaluated % 16 == 0 and len(_select(q, pool, **sel)) >= sel["k"]:
                 break
@@ -836,10 +1040,12 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog):
 def alternatives_layer(alts, *, transform, crs):
     """Line features of the selected routes, ranked.
 
-    Columns: rank, length, cost, stretch, cost_ratio, sharing (with the
+    Columns: rank, length, cost, stretch (cost / optimal cost), len_ratio
+    (length / length of #1), sharing (with the
     optimal route), max_share (with any other selected route), local_opt,
     method, distinct, tau, iteration, components and rooms (labels crossed,
-    comma-separated in route order).  Field names fit shapefiles.
+    comma-separated in route order), h_sig (the H-signature, comma-separated).
+    Field names fit shapefiles.
     """
     rs = alts.routes
     return _frame({
@@ -847,7 +1053,7 @@ def alternatives_layer(alts, *, transform, crs):
         "length": [a.route.length for a in rs],
         "cost": [a.route.cost for a in rs],
         "stretch": [a.stretch for a in rs],
-        "cost_ratio": [a.cost_ratio for a in rs],
+        "len_ratio": [a.len_ratio for a in rs],
         "sharing": [a.sharing for a in rs],
         "max_share": [a.max_sharing for a in rs],
         "local_opt": [a.local_opt for a in rs],
@@ -857,6 +1063,7 @@ def alternatives_layer(alts, *, transform, crs):
         "iteration": np.array([a.iteration for a in rs], dtype=np.int64),
         "components": [",".join(map(str, a.components)) for a in rs],
         "rooms": [",".join(map(str, a.rooms)) for a in rs],
+        "h_sig": [",".join(map(str, a.h_signature)) for a in rs],
     }, [a.route.geometry for a in rs], crs, transform)
 
 
@@ -871,7 +1078,8 @@ class AlternativesResult:
 
 
 def alternatives_job(plan, start, goal, *, k=3, weighting="height", blend=0.5,
-                     corner_cutting=False, snap_tolerance=None, progress=None, **options):
+                     corner_cutting=False, snap_tolerance=None, rooms=None, room_options=None,
+                     progress=None, **options):
     """Alternative routes on a plan as the CLI and QGIS run them.
 
     Parameters
@@ -879,7 +1087,7 @@ def alternatives_job(plan, start, goal, *, k=3, weighting="height", blend=0.5,
     plan : Floorplan
     start, goal : (float, float)
     k : int
-    weighting, blend, corner_cutting, snap_tolerance
+    weighting, blend, corner_cutting, snap_tolerance, rooms, room_options
         As for :class:`~indoortopo.routing.Router`.
     progress : callable, optional
     **options
@@ -890,7 +1098,8 @@ def alternatives_job(plan, start, goal, *, k=3, weighting="height", blend=0.5,
     AlternativesResult
     """
     router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
-                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance,
+                               rooms=rooms, room_options=room_options)
     prog(0.2, "segmenting rooms and doors")
     router.rooms  # noqa: B018
     alts = alternatives(router, start, goal, k=k, progress=prog.sub(0.4, 0.95), **options)

@@ -122,6 +122,8 @@ class Instruction:
         Pyramid level (layers) of the cut that starts this step, -1 for the first.
     text : str
         The sentence.
+    room_id : int
+        Room (id of the rooms layer) where the step ends.
     """
 
     step: int
@@ -137,6 +139,7 @@ class Instruction:
     turns: int
     level: int
     text: str
+    room_id: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -538,7 +541,8 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
             length=length, dist_from=float(d[a]), dist_to=float(d[b]), start=int(a), stop=int(b),
             doors=int(sum(m.door for m in members)),
             turns=int(sum(m.turn for m in members[1:]) + (members[0].turn and not first)),
-            level=int(members[0].level) if not first else -1, text=text))
+            level=int(members[0].level) if not first else -1, text=text,
+            room_id=int(rooms.labels[tuple(route.pixels[b])])))
     thresholds = {"theta": int(router.default_theta) if segs.by == "rooms" else None,
                   "hall_height": float(hall_height), "corridor_ratio": float(CORRIDOR_RATIO),
                   "turn_angle": TURN_ANGLE, "straight_angle": STRAIGHT_ANGLE}
@@ -732,7 +736,8 @@ def _write_bytes(p, fmt, data):
 
 
 def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="height", blend=0.5,
-                 corner_cutting=False, snap_tolerance=None, progress=None):
+                 corner_cutting=False, snap_tolerance=None, rooms=None, room_options=None,
+                 progress=None):
     """Route, instructions and layers on a plan, as the CLI and QGIS run it.
 
     Parameters
@@ -742,7 +747,7 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
         Map coordinates in the plan's CRS.
     via : sequence of (float, float)
     max_instructions : int
-    weighting, blend, corner_cutting, snap_tolerance
+    weighting, blend, corner_cutting, snap_tolerance, rooms, room_options
         As for :class:`~indoortopo.routing.Router`.
     progress : callable, optional
         ``progress(fraction, message)``; return False to cancel.
@@ -763,7 +768,8 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     1. Go to the destination (4.5 m through 1 door); you have arrived.
     """
     router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
-                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance,
+                               rooms=rooms, room_options=room_options)
     prog(0.3, "searching the route")
     route = router.route(start, goal, via=via)
     prog(0.5, "segmenting rooms and doors")

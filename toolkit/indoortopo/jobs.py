@@ -150,7 +150,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=None):
+def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=None, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -170,6 +170,9 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
         room polygons then cover it, so their areas add up to the free area
         plus that furniture); needs a plan in metres.  Default: as
         ``openings``.
+    pyramid : Pyramid, optional
+        The plan's contraction pyramid, if already built (the routing jobs
+        pass theirs, so that they get these same rooms without a second one).
     progress : callable, optional
         ``progress(fraction, message)``; return ``False`` to cancel.
 
@@ -201,7 +204,9 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
         _check_needs_pixel_size(method, what)  # before the work, not after the tree
     prog = Progress(progress)
     prog(0.0, "computing heights")
-    pyr = contraction_pyramid(plan.free)
+    if pyramid is not None and (not isinstance(pyramid, Pyramid) or pyramid.shape != plan.shape):
+        raise ArgumentError("pyramid must be the Pyramid of this plan (same shape)")
+    pyr = contraction_pyramid(plan.free) if pyramid is None else pyramid
     if openings:  # the rooms come from the cut plan's tree; the plan's own is built on demand
         tree = None
     else:

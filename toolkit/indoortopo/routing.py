@@ -260,9 +260,20 @@ class Router:
         WKT of the map coordinates; only with a pyramid or mask.
     pyramid : Pyramid, optional
         The plan's contraction pyramid, if already built (with a Floorplan).
-    rooms : Rooms, optional
-        The plan's rooms, if already segmented (else built on first use by
-        :meth:`segments` or the default ``theta``).
+    rooms : Rooms, RoomsResult, label array, rooms layer or path, optional
+        The plan's rooms from an earlier ``indoortopo rooms`` run: its
+        :class:`~indoortopo.rooms.Rooms` or result, its room label array,
+        its ``rooms`` layer (GeoDataFrame) or the path of its GeoPackage or
+        ``--labels`` raster (checked against the plan's grid and CRS).
+        Default: segmented on first use exactly as ``indoortopo rooms``
+        segments the plan (:func:`~indoortopo.jobs.rooms_job`: on a
+        Floorplan in metres with openings and furniture), so route
+        segments, alternatives and guidance name the rooms of the rooms
+        layer.
+    room_options : dict, optional
+        ``method``, ``openings``, ``furniture`` for that segmentation (as
+        ``indoortopo rooms --method/--openings/--furniture``); only without
+        ``rooms``.
     weighting : {"height", "plain", "blend"}
         Edge weights; see the module docstring.
     blend : float
@@ -300,7 +311,9 @@ class Router:
     """
 
     def __init__(self, plan, *, transform=None, crs=None, pyramid=None, rooms=None,
-                 weighting="height", blend=0.5, corner_cutting=False, snap_tolerance=None):
+                 room_options=None, weighting="height", blend=0.5, corner_cutting=False,
+                 snap_tolerance=None):
+        self._plan = plan if isinstance(plan, Floorplan) else None
         if isinstance(plan, Floorplan):
             if transform is not None or crs is not None:
                 raise ArgumentError("transform and crs come from the Floorplan; do not pass them too")
@@ -340,7 +353,15 @@ class Router:
         self.weighting = weighting
         self.blend = blend
         self.corner_cutting = bool(corner_cutting)
-        self._rooms = rooms
+        if room_options is not None and not isinstance(room_options, dict):
+            raise ArgumentError(f"room_options must be a dict (method, openings, furniture), "
+                                f"got {type(room_options).__name__}")
+        self._room_options = dict(room_options or {})
+        self._rooms = None
+        if rooms is not None or self._room_options:
+            from ._room_input import plan_rooms
+            self._rooms = plan_rooms(rooms, pyramid=pyramid, plan=self._plan, transform=transform,
+                                     crs=crs, options=self._room_options)
         a, b, _, d, e, _ = tuple(transform)[:6]
         #: map length of a step in each direction code
         self.step_length = np.hypot(_STEPS[:, 1] * a + _STEPS[:, 0] * b,
@@ -386,10 +407,10 @@ class Router:
 
     @property
     def rooms(self):
-        """The plan's :class:`~indoortopo.rooms.Rooms` (segmented on first use)."""
+        """The plan's :class:`~indoortopo.rooms.Rooms` (segmented on first use, as ``indoortopo rooms``)."""
         if self._rooms is None:
-            from .rooms import segment_rooms
-            self._rooms = segment_rooms(self.pyramid)
+            from ._room_input import plan_rooms
+            self._rooms = plan_rooms(None, pyramid=self.pyramid, plan=self._plan)
         return self._rooms
 
     @cached_property
@@ -887,7 +908,7 @@ def _job_router(plan, progress, **router_options):
 
 def route_job(plan, start, goal, *, via=(), weighting="height", blend=0.5, corner_cutting=False,
               snap_tolerance=None, segments=True, profile=True, theta=None, tau=None,
-              progress=None):
+              rooms=None, room_options=None, progress=None):
     """A route on a plan with its segments and height profile, as the CLI and QGIS run it.
 
     Parameters
@@ -897,7 +918,7 @@ def route_job(plan, start, goal, *, via=(), weighting="height", blend=0.5, corne
         Map coordinates in the plan's CRS.
     via : sequence of (float, float)
         Waypoints in order.
-    weighting, blend, corner_cutting, snap_tolerance
+    weighting, blend, corner_cutting, snap_tolerance, rooms, room_options
         As for :class:`Router`.
     segments, profile : bool
         Also cut the route into segments / compute its height profile (both
@@ -923,7 +944,8 @@ def route_job(plan, start, goal, *, via=(), weighting="height", blend=0.5, corne
     (4.5, ['room', 'door', 'room'], ['route', 'segments'])
     """
     router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
-                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance,
+                               rooms=rooms, room_options=room_options)
     if theta is not None:
         theta = _validate.level(theta, "theta")
     if tau is not None:

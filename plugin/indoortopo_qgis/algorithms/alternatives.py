@@ -37,8 +37,10 @@ class AlternativesAlgorithm(RouteInputs):
         "Height-scaled plateau: shared subpaths of two trees on the height weighting",
         "Plateau: shared subpaths of two trees on the plain weighting",
     )
-    DISTINCTS = ("rooms", "components", "sequence", "jaccard")
+    DISTINCTS = ("rooms+homotopy", "homotopy", "rooms", "components", "sequence", "jaccard")
     DISTINCT_NAMES = (
+        "Different side of a real obstacle, or different rooms",
+        "Different side of a real obstacle (homotopy class)",
         "Different set of rooms",
         "Different set of threshold components (layer tau)",
         "Different sequence of threshold components (layer tau)",
@@ -54,13 +56,15 @@ class AlternativesAlgorithm(RouteInputs):
         "next search goes elsewhere; the plain penalty only the pixels used; the plateau "
         "methods combine a tree from the start and one from the goal and take one candidate "
         "per shared stretch (the height-scaled one gives fewer, more regular candidates). "
-        "<i>Different by</i>: two routes are the same when they cross the same rooms (or "
-        "threshold components at layer <i>tau</i>, default from the plan's doors); the "
-        "shortest of each kind is kept.</p>"
-        "<p>Filters (Abraham et al. 2013): <i>Max stretch</i> (length / shortest length; "
+        "<i>Different by</i> (default): two routes are different when they pass a real "
+        "obstacle (a blocked piece larger than pillars and furniture) on different sides, or "
+        "cross different rooms; or only by rooms (or threshold components at layer "
+        "<i>tau</i>, default from the plan's doors); the cheapest of each kind is kept.</p>"
+        "<p>Filters (Abraham et al. 2013): <i>Max stretch</i> (cost / optimal cost; "
         "0 = off), <i>Max sharing</i> (length shared with a kept route / own length; 1 = off), "
         "<i>Min local optimality</i> (1 = every quarter-length window is a shortest path).</p>"
-        "<p><b>Alternatives</b>: one line per route with rank, length, cost, stretch, sharing "
+        "<p><b>Alternatives</b>: one line per route with rank, length, cost, stretch, "
+        "len_ratio (length / length of route 1), h_sig, sharing "
         "(with the shortest), max_share, local_opt, method, and the components and rooms "
         "crossed (comma-separated, in route order).</p>"
     )
@@ -117,7 +121,8 @@ class AlternativesAlgorithm(RouteInputs):
             min_local_opt=opt(self.MIN_LOCAL_OPT),
             weighting=weighting,
             corner_cutting=self.parameterAsBoolean(parameters, self.CORNER_CUTTING, context),
-            snap_tolerance=opt(self.SNAP_TOLERANCE), progress=progress)
+            snap_tolerance=opt(self.SNAP_TOLERANCE),
+            rooms=self.roomInputs(parameters, context, plan), progress=progress)
 
     def writeOutputs(self, result, parameters, context, feedback):  # noqa: N802
         crs = self.outputCrs(result.plan)
@@ -126,7 +131,8 @@ class AlternativesAlgorithm(RouteInputs):
                                  crs, parameters, context, feedback)
         alts = result.alternatives
         for a in alts.routes:
-            feedback.pushInfo(f"route {a.rank}: {a.length:.6g} map units, stretch {a.stretch:.3f}, "
+            feedback.pushInfo(f"route {a.rank}: {a.length:.6g} map units, stretch {a.stretch:.3f} "
+                              f"(length x{a.len_ratio:.3f}), "
                               f"sharing {a.sharing:.2f}, rooms {','.join(map(str, a.rooms))}")
         feedback.pushInfo(f"{alts.count} of {alts.k} routes ({alts.method}, different by "
                           f"{alts.distinct}; {alts.searches} searches, {alts.candidates} candidates)")

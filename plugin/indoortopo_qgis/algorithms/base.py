@@ -185,6 +185,8 @@ class RouteInputs(IndoorTopoAlgorithm):
     START = "START"
     GOAL = "GOAL"
     WEIGHTING = "WEIGHTING"
+    ROOMS = "ROOMS"
+    LABELS = "LABELS"
 
     #: WEIGHTING enum index -> indoortopo.routing weighting
     WEIGHTINGS = ("height", "plain")
@@ -201,6 +203,47 @@ class RouteInputs(IndoorTopoAlgorithm):
         self.addParameter(QgsProcessingParameterPoint(self.GOAL, "Goal"))
         self.addParameter(QgsProcessingParameterEnum(
             self.WEIGHTING, "Weighting", options=list(self.WEIGHTING_NAMES), defaultValue=0))
+        self.addRoomInputs()
+
+    def addRoomInputs(self):  # noqa: N802
+        """Add the optional ROOMS layer and LABELS raster of an earlier rooms run."""
+        from qgis.core import QgsProcessing, QgsProcessingParameterFeatureSource
+
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.ROOMS, "Rooms layer of an earlier rooms run on this plan (optional; default: the "
+                        "plan is segmented as the rooms algorithm does)",
+            [QgsProcessing.TypeVectorPolygon], optional=True))
+        self.addParameter(QgsProcessingParameterRasterLayer(
+            self.LABELS, "Room label raster of an earlier rooms run on this plan (optional)",
+            optional=True))
+
+    def roomInputs(self, parameters, context, plan, feedback=None):  # noqa: N802
+        """The ``rooms`` argument of the routing jobs: None, or the given layer / raster (named)."""
+        from indoortopo._room_input import Named
+
+        from .. import adapter
+
+        has_rooms = self._optional(parameters, self.ROOMS) is not None
+        has_labels = self._optional(parameters, self.LABELS) is not None
+        if has_rooms and has_labels:
+            raise QgsProcessingException(
+                "give the Rooms layer or the Room label raster, not both (two forms of one result)")
+        if has_rooms:
+            source = self.parameterAsSource(parameters, self.ROOMS, context)
+            if source is None:
+                raise QgsProcessingException(self.invalidSourceError(parameters, self.ROOMS))
+            gdf = adapter.vector_layer_to_gdf(source, crs=self.outputCrs(plan),
+                                              transform_context=context.transformContext(),
+                                              feedback=feedback, what="Rooms layer")
+            return Named(gdf, "the Rooms layer")
+        if has_labels:
+            layer = self.parameterAsRasterLayer(parameters, self.LABELS, context)
+            path = adapter._file_path(layer) if layer is not None else None
+            if path is None:
+                raise QgsProcessingException(
+                    "the Room label raster must be a raster file (the --labels GeoTIFF of a rooms run)")
+            return Named(path, "the Room label raster")
+        return None
 
     def routeInputs(self, parameters, context, plan):  # noqa: N802
         """(start, goal, weighting): the points transformed to the plan's CRS."""

@@ -60,7 +60,7 @@ class GuidanceAlgorithm(RouteInputs):
         start, goal, weighting = self.routeInputs(parameters, context, plan)
         n = self.parameterAsInt(parameters, self.MAX_INSTRUCTIONS, context)
         return guidance_job(plan, start, goal, max_instructions=n, weighting=weighting,
-                            progress=progress)
+                            rooms=self.roomInputs(parameters, context, plan), progress=progress)
 
     def writeOutputs(self, result, parameters, context, feedback):  # noqa: N802
         from indoortopo.guidance import write_map

@@ -72,7 +72,8 @@ class RouteAlgorithm(RouteInputs):
             theta = self.parameterAsInt(parameters, self.THETA, context)
         return route_job(plan, start, goal, weighting=weighting,
                          corner_cutting=self.parameterAsBoolean(parameters, self.CORNER_CUTTING, context),
-                         snap_tolerance=tol, theta=theta, progress=progress)
+                         snap_tolerance=tol, theta=theta,
+                         rooms=self.roomInputs(parameters, context, plan), progress=progress)
 
     def writeOutputs(self, result, parameters, context, feedback):  # noqa: N802
         import geopandas as gpd
