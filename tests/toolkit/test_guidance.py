@@ -274,3 +274,86 @@ def test_cli_bad_input_leaves_no_output(layout_tif, tmp_path, capsys, extra, mes
     assert rc == 2
     assert re.search(message, capsys.readouterr().err)
     assert list(tmp_path.iterdir()) == []
+
+
+# --------------------------------------------------------------------------- a visitor can follow it
+
+
+def _pt(t, x, y):
+    """Map point of pixel coordinates (x = col, y = row) under the affine ``t``."""
+    return (t.a * x + t.b * y + t.c, t.d * x + t.e * y + t.f)
+
+
+def _doors_corridor():
+    """A 2 m corridor (10 cm pixels) with three offices below it, each with a 0.9 m door."""
+    free = np.zeros((50, 130), bool)
+    free[1:21, 1:128] = True
+    for c0 in (15, 45, 75):
+        free[23:45, c0:c0 + 22] = True
+        free[21:23, c0 + 7:c0 + 16] = True
+    return free
+
+
+@pytest.mark.parametrize("goal_col, east, text", [
+    (86, True, "third door on your right"), (56, True, "second door on your right"),
+    (26, True, "first door on your right"), (26, False, "third door on your left"),
+    (86, False, "first door on your left")])
+def test_destination_is_the_nth_door(goal_col, east, text):
+    from indoortopo import io as tio
+    from indoortopo.guidance import guide
+
+    plan = tio.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    start = _pt(t, 3.5, 11.5) if east else _pt(t, 125.5, 11.5)
+    route = r.route(start, _pt(t, goal_col + 0.5, 35.5))
+    for n in (1, 3, 5):
+        g = guide(r, route, max_instructions=n, metres_per_pixel=0.1)
+        assert f"the destination is the {text}" in g.instructions[-1].text
+        assert sum(i.length for i in g.instructions) == pytest.approx(route.length, rel=0.01)  # metres
+
+
+from pathlib import Path  # noqa: E402
+
+IPA = Path(__file__).resolve().parents[3] / "shared" / "data" / "rooms" / "ipa"
+
+
+@pytest.mark.skipif(not IPA.is_dir(), reason=f"the ipa maps are not in {IPA}")
+@pytest.mark.parametrize("name", ["office_a", "office_e", "lab_ipa"])
+def test_random_routes_on_ipa_maps_read_like_directions(name):
+    import re
+
+    from indoortopo import io as tio
+    from indoortopo.guidance import MIN_LENGTH, guide
+
+    plan = tio.read_floorplan(IPA / f"{name}.png", pixel_size=0.05)
+    r = Router(plan)
+    rng = np.random.default_rng(20)
+    rr, cc = np.nonzero(r.pyramid.height >= 3)
+    t = plan.transform
+    done = 0
+    for _ in range(40):
+        i, j = rng.integers(rr.size, size=2)
+        if r._parts[rr[i], cc[i]] != r._parts[rr[j], cc[j]]:
+            continue
+        route = r.route(_pt(t, cc[i] + 0.5, rr[i] + 0.5), _pt(t, cc[j] + 0.5, rr[j] + 0.5))
+        if route.length < 2 * MIN_LENGTH:
+            continue
+        done += 1
+        for n in (3, 5, 10):
+            g = guide(r, route, max_instructions=n, metres_per_pixel=0.05)
+            ins = g.instructions
+            assert 1 <= len(ins) <= n
+            assert sum(x.length for x in ins) == pytest.approx(route.length, rel=0.01)  # metres
+            for k, x in enumerate(ins):
+                assert x.length >= MIN_LENGTH or len(ins) == 1, g.text
+                assert "past 1 turn" not in x.text and "continue past" not in x.text
+                for m in re.finditer(r"\bturn\b(?! (left|right))", x.text):
+                    raise AssertionError(f"a turn without a direction: {x.text}")
+                if k:
+                    assert x.direction in ("left", "right", "straight")
+                    prev = ins[k - 1]
+                    # the same action again needs a turn or a door between
+                    assert not (x.regions[0] == prev.regions[1] and x.direction == "straight"
+                                and prev.doors == 0), g.text
+    assert done >= 10

@@ -57,7 +57,7 @@ Distances are in metres when the plan's units are known
 
 import io as _io
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +87,11 @@ STRAIGHT_ANGLE = 30.0
 HALL_FACTOR = 1.5
 #: Smallest half-window (pixels) for headings.
 MIN_WINDOW = 3
+#: Shortest instruction (metres; on plans without metres, 4 x theta pixels): shorter ones are merged.
+MIN_LENGTH = 2.0
+
+_ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth",
+             "tenth")
 
 
 # ---------------------------------------------------------------------------
@@ -124,6 +129,10 @@ class Instruction:
         The sentence.
     room_id : int
         Room (id of the rooms layer) where the step ends.
+    regions : tuple of str
+        Region (``"corridor"``, ``"hall"``, ``"room"``) of the step's first
+        and last stretch: two consecutive steps without a turn or a door
+        between them never continue the same region.
     """
 
     step: int
@@ -140,6 +149,7 @@ class Instruction:
     level: int
     text: str
     room_id: int = 0
+    regions: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,6 +372,92 @@ def _fine(router, route, segs, hall_height):
     return stretches
 
 
+def _merge(fine, d, min_len):
+    """Merge stretches shorter than ``min_len`` into a neighbour, and repeats of one action.
+
+    A short stretch joins the one before it (the first joins the next);
+    a stretch that continues the region of the one before it without a
+    turn or a door between them joins it too.  Distances add up as before.
+    """
+    out = []
+    for st in fine:
+        if out:
+            prev = out[-1]
+            short = d[st.stop] - d[st.start] < min_len
+            same = (st.region == prev.region and not prev.door
+                    and _direction(st.angle) == "straight")
+            if st.kind == "arrive" and (short or same):  # the last few steps, or more of the same
+                prev.stop = st.stop
+                if prev.kind != "leave":
+                    prev.kind = "arrive"
+                continue
+            if short or same:
+                prev.stop, prev.door = st.stop, st.door
+                if st.door:
+                    prev.door_start = st.door_start
+                continue
+        out.append(st)
+    if len(out) > 1 and d[out[0].stop] - d[out[0].start] < min_len:
+        nxt = out[1]
+        nxt.start, nxt.angle, nxt.level = out[0].start, 0.0, -1
+        if out[0].kind == "leave":
+            nxt.kind = "leave" if nxt.kind != "arrive" else nxt.kind
+        out = out[1:]
+    return out
+
+
+def _door_landmark(router, route, st):
+    """(ordinal, side) of the door that ends corridor stretch ``st`` among its doors on that side.
+
+    A corridor stretch is straight (stretches are cut at turns): its axis
+    runs from the stretch's first vertex towards the vertex where the
+    route turns into the door it takes (``max_height`` vertices before the
+    door piece).  The doors of the corridor's room are placed along the
+    axis by projection and sided by their signed distance from it (left or
+    right of a walker); a door farther from the axis than twice the
+    corridor's largest height plus four pixels is not seen.  None when the
+    stretch does not end at a door of its room, or when that door is ahead
+    (less than half the corridor's height to one side: the end of the
+    corridor).
+    """
+    rooms = router.rooms
+    rc = route.pixels
+    a, ds = st.start, st.door_start
+    if not st.door or ds < 0 or ds - a < 4:
+        return None
+    cid = int(rooms.labels[rc[ds - 1, 0], rc[ds - 1, 1]])
+    doors = rooms.doors
+    if cid <= 0 or doors.count == 0:
+        return None
+    mine = np.flatnonzero((doors.room_a == cid) | (doors.room_b == cid))
+    if mine.size == 0:
+        return None
+    hmax = float(route.heights[a:ds].max())
+    cut = max(a + 2, ds - int(hmax))
+    p0 = rc[a].astype(np.float64) + 0.5
+    u = rc[cut].astype(np.float64) + 0.5 - p0
+    norm = math.hypot(*u)
+    if norm == 0:
+        return None
+    u /= norm
+    rel = doors.center[mine] - p0
+    along = rel @ u
+    # (row, col) with y down: left of the heading has a positive (col, -row) cross product
+    lateral = u[1] * -rel[:, 0] - (-u[0]) * rel[:, 1]
+    entry = rc[ds].astype(np.float64) + 0.5
+    goal = int(np.argmin(np.hypot(*(doors.center[mine] - entry).T)))
+    side = lateral[goal]
+    if abs(side) < 0.5 * hmax:
+        return None
+    seen = (np.abs(lateral) <= 2 * hmax + 4) & (along >= 0) & (along <= along[goal])
+    rank = int(np.count_nonzero(seen & (lateral * side > 0) & (np.arange(mine.size) != goal))) + 1
+    return rank, ("left" if side > 0 else "right")
+
+
+def _ordinal(n):
+    return _ORDINALS[n - 1] if 1 <= n <= len(_ORDINALS) else f"{n}th"
+
+
 # ---------------------------------------------------------------------------
 # Text
 # ---------------------------------------------------------------------------
@@ -390,9 +486,12 @@ def _clause(st, *, first, last, dist):
             main += f" ({dist})"
         return main
     if st.kind == "arrive" or (last and not first):
-        walk = f"walk {dist} to the destination" if dist else "walk to the destination"
-        if st.region in ("corridor", "hall") and dist:
-            walk = f"follow {_WHERE[st.region]} for {dist} to the destination"
+        walk = f"walk {dist}" if dist else "walk"
+        if st.region == "corridor" and dist:
+            walk = f"follow the corridor for {dist}"
+        elif st.region == "hall" and dist:
+            walk = f"cross the hall ({dist})"
+        walk += (" and go through the door" if st.door else "") + " to the destination"
         return ", ".join(p for p in (turn, walk) if p)
     if st.kind == "door":
         main = "go through the door"
@@ -423,13 +522,13 @@ def _sentence(members, *, first, last, length, unit):
         if n > 3:
             inner = members[1:-1]
             doors = sum(m.door for m in inner) + members[0].door
-            turns = sum(_direction(m.angle) != "straight" for m in inner)
+            dirs = [_direction(m.angle) for m in inner if _direction(m.angle) != "straight"]
             bits = []
+            if dirs:  # every turn with its direction
+                bits.append("turn " + ", then ".join(dirs))
             if doors:
-                bits.append(f"{doors} door{'s' * (doors > 1)}")
-            if turns:
-                bits.append(f"{turns} turn{'s' * (turns > 1)}")
-            middle = "continue" + (" past " + " and ".join(bits) if bits else "")
+                bits.append(f"go through {doors} door{'s' * (doors > 1)}")
+            middle = " and ".join(bits) if bits else "go on"
             clauses = [clauses[0].replace(" through the door", ""), middle, clauses[-1]]
         text = ", ".join(clauses[:-1]) + ", then " + clauses[-1] + f" ({dist} in all)"
     if last:
@@ -479,14 +578,14 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     --------
     >>> import numpy as np
     >>> from indoortopo.routing import Router
-    >>> free = np.zeros((7, 13), bool); free[1:6, 1:6] = free[1:6, 7:12] = True; free[3, 6] = True
+    >>> free = np.zeros((7, 33), bool); free[1:6, 1:16] = free[1:6, 17:32] = True; free[3, 16] = True
     >>> r = Router(free)
-    >>> g = guide(r, r.route((1.5, 3.5), (11.5, 3.5)), metres_per_pixel=0.5)
+    >>> g = guide(r, r.route((1.5, 3.5), (31.5, 3.5)), metres_per_pixel=0.5)
     >>> [i.kind for i in g.instructions]
     ['leave', 'arrive']
     >>> print(g.text, end="")
-    1. Leave the room through the door (3.5 m).
-    2. Walk 1.5 m to the destination; you have arrived.
+    1. Leave the room through the door (8.5 m).
+    2. Walk 6.5 m to the destination; you have arrived.
     """
     if not isinstance(router, Router):
         raise ArgumentError(f"router must be an indoortopo.routing.Router, got {type(router).__name__}")
@@ -509,6 +608,13 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     fine = _fine(router, route, segs, hall_height)
     unit, scale = _units(router, metres_per_pixel)
     d = route.distance * scale
+    theta = router.default_theta
+    min_len = MIN_LENGTH if unit == "m" else 4.0 * theta * router.pixel_size * scale
+    # the landmark of the destination: the n-th door on the left / right of the last corridor
+    landmark = None
+    if len(fine) >= 2 and fine[-2].region == "corridor":
+        landmark = _door_landmark(router, route, fine[-2])
+    fine = _merge(fine, d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
     cut_order = sorted(range(1, len(fine)),
@@ -542,7 +648,17 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
             doors=int(sum(m.door for m in members)),
             turns=int(sum(m.turn for m in members[1:]) + (members[0].turn and not first)),
             level=int(members[0].level) if not first else -1, text=text,
-            room_id=int(rooms.labels[tuple(route.pixels[b])])))
+            room_id=int(rooms.labels[tuple(route.pixels[b])]),
+            regions=(members[0].region, members[-1].region)))
+    if landmark is not None and out:
+        last_ins = out[-1]
+        phrase = f"the destination is the {_ordinal(landmark[0])} door on your {landmark[1]}"
+        text = last_ins.text.rstrip(".")
+        if last_ins.kind == "go":
+            text = text.replace("Go to the destination (", "Go (")
+        text = text.replace("; you have arrived", "").replace(" to the destination", "")
+        text = text.replace(" and go through the door", "")
+        out[-1] = replace(last_ins, text=f"{text}; {phrase}; you have arrived.")
     thresholds = {"theta": int(router.default_theta) if segs.by == "rooms" else None,
                   "hall_height": float(hall_height), "corridor_ratio": float(CORRIDOR_RATIO),
                   "turn_angle": TURN_ANGLE, "straight_angle": STRAIGHT_ANGLE}
