@@ -357,3 +357,23 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
                     assert not (x.regions[0] == prev.regions[1] and x.direction == "straight"
                                 and prev.doors == 0), g.text
     assert done >= 10
+
+
+def test_waypoints_are_named_and_end_a_step():
+    from indoortopo import io as tio
+    from indoortopo.guidance import guide
+
+    plan = tio.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    route = r.route(_pt(t, 3.5, 11.5), _pt(t, 86.5, 35.5), via=[_pt(t, 26.5, 35.5)])
+    w = int(route.waypoint_index[1])
+    for n in (1, 3, 5):
+        g = guide(r, route, max_instructions=n, metres_per_pixel=0.1)
+        ends = [i for i in g.instructions if i.text.endswith("to waypoint 1.")]
+        assert len(ends) == 1 and ends[0].stop == w, g.text
+        assert len(g.instructions) >= 2  # a waypoint always ends a step, even with N = 1
+        assert len(g.instructions) <= max(n, 2)
+        assert sum(i.length for i in g.instructions) == pytest.approx(route.length, rel=0.01)
+        # out of the first office, the goal is the second door on the right
+        assert "the destination is the second door on your right" in g.instructions[-1].text

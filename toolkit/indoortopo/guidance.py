@@ -317,6 +317,37 @@ class _Stretch:
     angle: float = 0.0
     level: int = -1      # level of the cut at the start
     door_start: int = -1  # vertex where the door begins (if door)
+    via: int = 0         # waypoint number at the start (1-based), 0: none
+
+
+def _split_at_waypoints(router, route, fine):
+    """Cut the stretches at the route's waypoints; the stretch after waypoint k gets ``via = k``."""
+    idx = [int(i) for i in route.waypoint_index[1:-1]]
+    if not idx:
+        return fine
+    geo = _Geometry(router, route)
+    out = list(fine)
+    for k, w in enumerate(idx, start=1):
+        for j, st in enumerate(out):
+            if st.start < w < st.stop:
+                door_first = st.door and st.door_start < w
+                head_kind = st.region if st.kind in ("arrive", "door") else st.kind
+                if st.kind == "door" and door_first:
+                    head_kind = "door"
+                tail_kind = "arrive" if st.kind == "arrive" else st.region
+                if st.kind == "door" and st.door and not door_first:
+                    tail_kind = "door"
+                head = replace(st, stop=w, door=door_first, kind=head_kind)
+                tail = replace(st, start=w, door=st.door and not door_first, turn=False,
+                               kind=tail_kind,
+                               angle=geo.angle(w), level=-1, via=k,
+                               door_start=st.door_start if not door_first else -1)
+                out[j:j + 1] = [head, tail]
+                break
+            if st.start == w and j > 0:
+                out[j] = replace(st, via=k)
+                break
+    return out
 
 
 def _fine(router, route, segs, hall_height):
@@ -375,13 +406,20 @@ def _fine(router, route, segs, hall_height):
 def _merge(fine, d, min_len):
     """Merge stretches shorter than ``min_len`` into a neighbour, and repeats of one action.
 
-    A short stretch joins the one before it (the first joins the next);
-    a stretch that continues the region of the one before it without a
-    turn or a door between them joins it too.  Distances add up as before.
+    A short stretch joins the one before it, or the one after it when the
+    one before ends with a door (the door stays an action of its own); the
+    first joins the next.  A stretch that continues the region of the one
+    before it without a turn or a door between them joins it too, and so do
+    the last steps into the goal's room.  A stretch that starts at a
+    waypoint always starts a step.  Distances add up as before.
     """
     out = []
-    for st in fine:
-        if out:
+    pending = None  # a short stretch after a door, carried into the next one
+    for i, st in enumerate(fine):
+        if pending is not None:
+            st.start, st.angle, st.level, st.turn = pending.start, pending.angle, pending.level, pending.turn
+            pending = None
+        if out and not st.via:
             prev = out[-1]
             short = d[st.stop] - d[st.start] < min_len
             same = (st.region == prev.region and not prev.door
@@ -391,13 +429,19 @@ def _merge(fine, d, min_len):
                 if prev.kind != "leave":
                     prev.kind = "arrive"
                 continue
-            if short or same:
+            if same or (short and not prev.door):
                 prev.stop, prev.door = st.stop, st.door
                 if st.door:
                     prev.door_start = st.door_start
                 continue
+            if short and i + 1 < len(fine) and not fine[i + 1].via and not st.door:
+                pending = st
+                continue
+            if short and not st.door:  # a few steps past the door to a waypoint
+                prev.stop = st.stop
+                continue
         out.append(st)
-    if len(out) > 1 and d[out[0].stop] - d[out[0].start] < min_len:
+    if len(out) > 1 and d[out[0].stop] - d[out[0].start] < min_len and not out[1].via:
         nxt = out[1]
         nxt.start, nxt.angle, nxt.level = out[0].start, 0.0, -1
         if out[0].kind == "leave":
@@ -614,14 +658,16 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     landmark = None
     if len(fine) >= 2 and fine[-2].region == "corridor":
         landmark = _door_landmark(router, route, fine[-2])
-    fine = _merge(fine, d, min_len)
+    fine = _merge(_split_at_waypoints(router, route, fine), d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
+    # the cuts at waypoints first (a waypoint ends a step), then by level
     cut_order = sorted(range(1, len(fine)),
-                       key=lambda i: (fine[i].level, -min(lengths[i - 1], lengths[i]), i))
+                       key=lambda i: (not fine[i].via, fine[i].level, -min(lengths[i - 1], lengths[i]), i))
+    budget = max(n_max, 1 + sum(1 for s in fine if s.via))  # one step per leg at least
     levels = sorted({fine[i].level for i in range(1, len(fine))})
     counts = tuple((lv, 1 + sum(fine[i].level <= lv for i in range(1, len(fine)))) for lv in levels)
-    chosen = sorted(cut_order[:n_max - 1])
+    chosen = sorted(cut_order[:budget - 1])
     level = max((fine[i].level for i in chosen), default=-1)
     bounds = [0, *chosen, len(fine)]
     out = []
@@ -641,6 +687,9 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         else:
             kind = members[0].kind
             text = _sentence(members, first=first, last=last, length=length, unit=unit)
+        nxt = bounds[k + 1]
+        if nxt < len(fine) and fine[nxt].via:  # the step ends at a waypoint
+            text = text[:-1] + f" to waypoint {fine[nxt].via}."
         ang = 0.0 if first else float(members[0].angle)
         out.append(Instruction(
             step=k + 1, kind=kind, direction="" if first else _direction(ang), angle=ang,
@@ -656,8 +705,8 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         text = last_ins.text.rstrip(".")
         if last_ins.kind == "go":
             text = text.replace("Go to the destination (", "Go (")
-        text = text.replace("; you have arrived", "").replace(" to the destination", "")
-        text = text.replace(" and go through the door", "")
+        text = text.replace("; you have arrived", "").replace(" and go through the door to", " to")
+        text = text.replace("walk to the destination", "walk on").replace(" to the destination", "")
         out[-1] = replace(last_ins, text=f"{text}; {phrase}; you have arrived.")
     thresholds = {"theta": int(router.default_theta) if segs.by == "rooms" else None,
                   "hall_height": float(hall_height), "corridor_ratio": float(CORRIDOR_RATIO),
