@@ -6,7 +6,7 @@ Prints, from one run (targets from the alternative-routes issue):
    when absent) and on synthetic plans with loops (``corridor_loop`` with
    two corridors and narrow doors, and ``office_floor``), for random
    start/goal pairs in different rooms, per method: routes found that are
-   distinct by room sets (K = 3 asked), their mean stretch and sharing with
+   distinct by the default rule (K = 3 asked), their mean stretch (cost ratio) and sharing with
    the optimal route, the share of them passing the strict T-test, the
    searches used (penalty: iterations up to the last kept route; plateau:
    the plateaus within the bound, i.e. candidates) and the time per query.
@@ -70,9 +70,10 @@ def quality(name, router, ends, k=3):
     rows = []
     for m in METHODS:
         found, stretch, share, lopt, iters, cands, secs, budget = [], [], [], [], [], [], [], []
+        searches = []
         for a, b in ends:
             t = time.perf_counter()
-            alts = alternatives(router, a, b, k=k, method=m, distinct="rooms")
+            alts = alternatives(router, a, b, k=k, method=m)
             secs.append(time.perf_counter() - t)
             found.append(alts.count)
             for alt in alts.routes[1:]:
@@ -81,30 +82,30 @@ def quality(name, router, ends, k=3):
                 lopt.append(alt.local_opt >= 1 - 1e-9)
             if m.startswith("penalty"):
                 # a fixed budget of 12 searches: the search that found the last kept route
-                full = alternatives(router, a, b, k=k, method=m, distinct="rooms",
-                                    max_iterations=12, patience=12)
+                full = alternatives(router, a, b, k=k, method=m, max_iterations=12, patience=12)
                 iters.append(max(x.iteration for x in full.routes))
                 budget.append(full.count)
             cands.append(alts.candidates)
+            searches.append(alts.searches / max(alts.count - 1, 1))
         rows.append(dict(plan=name, method=m, pairs=len(ends), distinct=float(np.mean(found)),
                          stretch=float(np.mean(stretch)) if stretch else float("nan"),
                          sharing=float(np.mean(share)) if share else float("nan"),
                          t_ok=float(np.mean(lopt)) if lopt else float("nan"),
                          iterations=float(np.mean(iters)) if iters else float("nan"),
                          found12=float(np.mean(budget)) if budget else float("nan"),
-                         candidates=float(np.mean(cands)),
+                         candidates=float(np.mean(cands)), searches=float(np.mean(searches)),
                          ms=1000 * float(np.median(secs))))
     return rows
 
 
 def print_rows(rows):
     print(f"{'plan':<16} {'method':<17} {'pairs':>5} {'distinct':>8} {'stretch':>7} {'sharing':>7} "
-          f"{'T-ok':>5} {'iters':>6} {'in 12':>6} {'cands':>7} {'ms':>8}")
+          f"{'T-ok':>5} {'iters':>6} {'in 12':>6} {'cands':>7} {'srch/alt':>8} {'ms':>8}")
     for r in rows:
         print(f"{r['plan']:<16} {r['method']:<17} {r['pairs']:>5} {r['distinct']:>8.2f} "
               f"{r['stretch']:>7.3f} {r['sharing']:>7.3f} {r['t_ok']:>5.2f} {r['iterations']:>6.2f} "
               f"{r['found12']:>6.2f} "
-              f"{r['candidates']:>7.1f} {r['ms']:>8.1f}")
+              f"{r['candidates']:>7.1f} {r['searches']:>8.2f} {r['ms']:>8.1f}")
 
 
 def block_grid(size, cell=250, corridor=40, door=14, wall=4):
@@ -167,6 +168,32 @@ def speed(size, n_pairs, rng):
     return prep, out
 
 
+def corridor_plans():
+    """Routes found and searches per method on the known corridor plans (K = 3, defaults)."""
+    hall = np.zeros((42, 82), bool)
+    hall[1:-1, 1:-1] = True
+    for r in range(8, 36, 9):
+        for c in range(10, 75, 10):
+            hall[r:r + 2, c:c + 2] = False
+    cases = [("two open corridors", synthetic.corridor_loop(n_corridors=2).free, 2),
+             ("two corridors, doors", synthetic.corridor_loop(n_corridors=2, door=2).free, 2),
+             ("one open corridor", synthetic.corridor_loop(n_corridors=1).free, 1),
+             ("one corridor, doors", synthetic.corridor_loop(n_corridors=1, door=2).free, 1)]
+    print("Corridor plans (K = 3, default distinct rooms+homotopy): routes found / expected, "
+          "shortest-path searches")
+    print(f"{'plan':<22} " + " ".join(f"{m:>17}" for m in METHODS))
+    ends = ((12.5, 17.5), (75.5, 17.5))
+    for name, free, want in cases + [("pillared hall", hall, 1)]:
+        router = Router(free)
+        pts = ((3.5, 20.5), (78.5, 20.5)) if name == "pillared hall" else ends
+        cells = []
+        for m in METHODS:
+            a = alternatives(router, *pts, k=3, method=m)
+            cells.append(f"{a.count}/{want}, {a.searches} srch")
+        print(f"{name:<22} " + " ".join(f"{c:>17}" for c in cells))
+    print()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--pairs", type=int, default=10)
@@ -176,6 +203,7 @@ def main():
     ap.add_argument("--json")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
+    corridor_plans()
     res = {"quality": []}
     plans = [("corridor_loop", synthetic.corridor_loop(n_corridors=2, room=(60, 40), corridor=12,
                                                        length=80, door=4).free),
@@ -199,8 +227,8 @@ def main():
             continue
         rows = quality(name, router, ends)
         res["quality"].extend(rows)
-    print("Quality (K = 3, distinct by room sets; stretch/sharing/T-ok over the alternatives "
-          "beyond the optimal route):")
+    print("Quality (K = 3, distinct by rooms+homotopy; stretch (cost ratio)/sharing/T-ok over the "
+          "alternatives beyond the optimal route; srch/alt: searches per alternative found):")
     print_rows(res["quality"])
     # totals per method
     print("\nMean over all plans:")
@@ -214,7 +242,7 @@ def main():
             return float((v[ok] * w[ok]).sum() / w[ok].sum()) if ok.any() else float("nan")
         tot.append(dict(plan="all", method=m, pairs=int(w.sum()), **{key: avg(key) for key in
                    ("distinct", "stretch", "sharing", "t_ok", "iterations", "found12", "candidates",
-                    "ms")}))
+                    "searches", "ms")}))
     print_rows(tot)
     res["totals"] = tot
     if not args.skip_speed:

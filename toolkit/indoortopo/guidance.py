@@ -658,6 +658,8 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     landmark = None
     if len(fine) >= 2 and fine[-2].region == "corridor":
         landmark = _door_landmark(router, route, fine[-2])
+        if landmark is not None:
+            landmark = landmark + (fine[-2].door_start,)
     fine = _merge(_split_at_waypoints(router, route, fine), d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
@@ -699,7 +701,15 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
             level=int(members[0].level) if not first else -1, text=text,
             room_id=int(rooms.labels[tuple(route.pixels[b])]),
             regions=(members[0].region, members[-1].region)))
-    if landmark is not None and out:
+    where = None if landmark is None else next(
+        (j for j, x in enumerate(out) if x.start < landmark[2] <= x.stop), len(out) - 1)
+    if where is not None and where < len(out) - 1 and " go through the door" in out[where].text:
+        # the step that takes the door: "... and go through the third door on your right."
+        x = out[where]
+        door = f" go through the {_ordinal(landmark[0])} door on your {landmark[1]}"
+        head, _, tail = x.text.rpartition(" go through the door")
+        out[where] = replace(x, text=head + door + tail)
+    elif landmark is not None and out:
         last_ins = out[-1]
         phrase = f"the destination is the {_ordinal(landmark[0])} door on your {landmark[1]}"
         text = last_ins.text.rstrip(".")
