@@ -30,12 +30,7 @@ def _free_near(plan, row, col):
 
 
 def three_offices():
-    free = np.zeros((50, 130), bool)
-    free[1:21, 1:128] = True
-    for c0 in (15, 45, 75):
-        free[23:45, c0:c0 + 22] = True
-        free[21:23, c0 + 7:c0 + 16] = True
-    return io.floorplan_from_array(free, pixel_size=0.1)
+    return io.floorplan_from_array(synthetic.offices_along_corridor(3), pixel_size=0.1)
 
 
 def examples():

@@ -286,12 +286,7 @@ def _pt(t, x, y):
 
 def _doors_corridor():
     """A 2 m corridor (10 cm pixels) with three offices below it, each with a 0.9 m door."""
-    free = np.zeros((50, 130), bool)
-    free[1:21, 1:128] = True
-    for c0 in (15, 45, 75):
-        free[23:45, c0:c0 + 22] = True
-        free[21:23, c0 + 7:c0 + 16] = True
-    return free
+    return synthetic.offices_along_corridor(3)
 
 
 @pytest.mark.parametrize("goal_col, east, text", [

@@ -20,7 +20,7 @@ from scipy import ndimage
 
 from .errors import ArgumentError
 
-__all__ = ["sample_plan", "sample_transform", "sample_path", "SAMPLE_CRS", "SAMPLE_ORIGIN", "SyntheticPlan", "office_floor", "two_rooms_and_door", "corridor_loop"]
+__all__ = ["sample_plan", "sample_transform", "sample_path", "SAMPLE_CRS", "SAMPLE_ORIGIN", "SyntheticPlan", "office_floor", "two_rooms_and_door", "corridor_loop", "offices_along_corridor"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -845,6 +845,36 @@ def corridor_loop(*, n_corridors=2, room=(30, 20), corridor=6, length=40, wall=2
 #: The bundled sample: origin (upper-left corner) and CRS of its GeoTIFF.
 SAMPLE_ORIGIN = (413000.0, 5318000.0)
 SAMPLE_CRS = "EPSG:25832"  # ETRS89 / UTM zone 32N
+
+
+def offices_along_corridor(n_offices=3):
+    """A 2 m corridor with ``n_offices`` offices along its south side, at 0.1 m pixels.
+
+    The corridor is rows 1..20 (columns 1..127 for three offices); office
+    ``i`` (0-based) is rows 23..44, columns ``15 + 30 i`` to ``36 + 30 i``,
+    entered by a 0.9 m door (rows 21..22, columns ``22 + 30 i`` to
+    ``30 + 30 i``).  Walking east along the corridor the doors are on the
+    right, in order.  The plan of the guidance tests and examples.
+
+    Returns
+    -------
+    ndarray of bool, shape (50, 40 + 30 * n_offices)
+        Free mask (pixel size 0.1 m).
+
+    Examples
+    --------
+    >>> free = offices_along_corridor()
+    >>> free.shape, bool(free[22, 26]), bool(free[22, 20])
+    ((50, 130), True, False)
+    """
+    n = _check_int("n_offices", n_offices, low=1)
+    free = np.zeros((50, 40 + 30 * n), bool)
+    free[1:21, 1:-2] = True
+    for i in range(n):
+        c0 = 15 + 30 * i
+        free[23:45, c0:c0 + 22] = True
+        free[21:23, c0 + 7:c0 + 16] = True
+    return free
 
 
 def sample_plan():
