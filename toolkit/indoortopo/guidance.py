@@ -57,7 +57,7 @@ Distances are in metres when the plan's units are known
 
 import io as _io
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -87,6 +87,11 @@ STRAIGHT_ANGLE = 30.0
 HALL_FACTOR = 1.5
 #: Smallest half-window (pixels) for headings.
 MIN_WINDOW = 3
+#: Shortest instruction (metres; on plans without metres, 4 x theta pixels): shorter ones are merged.
+MIN_LENGTH = 2.0
+
+_ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth", "ninth",
+             "tenth")
 
 
 # ---------------------------------------------------------------------------
@@ -122,6 +127,12 @@ class Instruction:
         Pyramid level (layers) of the cut that starts this step, -1 for the first.
     text : str
         The sentence.
+    room_id : int
+        Room (id of the rooms layer) where the step ends.
+    regions : tuple of str
+        Region (``"corridor"``, ``"hall"``, ``"room"``) of the step's first
+        and last stretch: two consecutive steps without a turn or a door
+        between them never continue the same region.
     """
 
     step: int
@@ -137,6 +148,8 @@ class Instruction:
     turns: int
     level: int
     text: str
+    room_id: int = 0
+    regions: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -304,6 +317,37 @@ class _Stretch:
     angle: float = 0.0
     level: int = -1      # level of the cut at the start
     door_start: int = -1  # vertex where the door begins (if door)
+    via: int = 0         # waypoint number at the start (1-based), 0: none
+
+
+def _split_at_waypoints(router, route, fine):
+    """Cut the stretches at the route's waypoints; the stretch after waypoint k gets ``via = k``."""
+    idx = [int(i) for i in route.waypoint_index[1:-1]]
+    if not idx:
+        return fine
+    geo = _Geometry(router, route)
+    out = list(fine)
+    for k, w in enumerate(idx, start=1):
+        for j, st in enumerate(out):
+            if st.start < w < st.stop:
+                door_first = st.door and st.door_start < w
+                head_kind = st.region if st.kind in ("arrive", "door") else st.kind
+                if st.kind == "door" and door_first:
+                    head_kind = "door"
+                tail_kind = "arrive" if st.kind == "arrive" else st.region
+                if st.kind == "door" and st.door and not door_first:
+                    tail_kind = "door"
+                head = replace(st, stop=w, door=door_first, kind=head_kind)
+                tail = replace(st, start=w, door=st.door and not door_first, turn=False,
+                               kind=tail_kind,
+                               angle=geo.angle(w), level=-1, via=k,
+                               door_start=st.door_start if not door_first else -1)
+                out[j:j + 1] = [head, tail]
+                break
+            if st.start == w and j > 0:
+                out[j] = replace(st, via=k)
+                break
+    return out
 
 
 def _fine(router, route, segs, hall_height):
@@ -359,6 +403,105 @@ def _fine(router, route, segs, hall_height):
     return stretches
 
 
+def _merge(fine, d, min_len):
+    """Merge stretches shorter than ``min_len`` into a neighbour, and repeats of one action.
+
+    A short stretch joins the one before it, or the one after it when the
+    one before ends with a door (the door stays an action of its own); the
+    first joins the next.  A stretch that continues the region of the one
+    before it without a turn or a door between them joins it too, and so do
+    the last steps into the goal's room.  A stretch that starts at a
+    waypoint always starts a step.  Distances add up as before.
+    """
+    out = []
+    pending = None  # a short stretch after a door, carried into the next one
+    for i, st in enumerate(fine):
+        if pending is not None:
+            st.start, st.angle, st.level, st.turn = pending.start, pending.angle, pending.level, pending.turn
+            pending = None
+        if out and not st.via:
+            prev = out[-1]
+            short = d[st.stop] - d[st.start] < min_len
+            same = (st.region == prev.region and not prev.door
+                    and _direction(st.angle) == "straight")
+            if st.kind == "arrive" and (short or same):  # the last few steps, or more of the same
+                prev.stop = st.stop
+                if prev.kind != "leave":
+                    prev.kind = "arrive"
+                continue
+            if same or (short and not prev.door):
+                prev.stop, prev.door = st.stop, st.door
+                if st.door:
+                    prev.door_start = st.door_start
+                continue
+            if short and i + 1 < len(fine) and not fine[i + 1].via and not st.door:
+                pending = st
+                continue
+            if short and not st.door:  # a few steps past the door to a waypoint
+                prev.stop = st.stop
+                continue
+        out.append(st)
+    if len(out) > 1 and d[out[0].stop] - d[out[0].start] < min_len and not out[1].via:
+        nxt = out[1]
+        nxt.start, nxt.angle, nxt.level = out[0].start, 0.0, -1
+        if out[0].kind == "leave":
+            nxt.kind = "leave" if nxt.kind != "arrive" else nxt.kind
+        out = out[1:]
+    return out
+
+
+def _door_landmark(router, route, st):
+    """(ordinal, side) of the door that ends corridor stretch ``st`` among its doors on that side.
+
+    A corridor stretch is straight (stretches are cut at turns): its axis
+    runs from the stretch's first vertex towards the vertex where the
+    route turns into the door it takes (``max_height`` vertices before the
+    door piece).  The doors of the corridor's room are placed along the
+    axis by projection and sided by their signed distance from it (left or
+    right of a walker); a door farther from the axis than twice the
+    corridor's largest height plus four pixels is not seen.  None when the
+    stretch does not end at a door of its room, or when that door is ahead
+    (less than half the corridor's height to one side: the end of the
+    corridor).
+    """
+    rooms = router.rooms
+    rc = route.pixels
+    a, ds = st.start, st.door_start
+    if not st.door or ds < 0 or ds - a < 4:
+        return None
+    cid = int(rooms.labels[rc[ds - 1, 0], rc[ds - 1, 1]])
+    doors = rooms.doors
+    if cid <= 0 or doors.count == 0:
+        return None
+    mine = np.flatnonzero((doors.room_a == cid) | (doors.room_b == cid))
+    if mine.size == 0:
+        return None
+    hmax = float(route.heights[a:ds].max())
+    cut = max(a + 2, ds - int(hmax))
+    p0 = rc[a].astype(np.float64) + 0.5
+    u = rc[cut].astype(np.float64) + 0.5 - p0
+    norm = math.hypot(*u)
+    if norm == 0:
+        return None
+    u /= norm
+    rel = doors.center[mine] - p0
+    along = rel @ u
+    # (row, col) with y down: left of the heading has a positive (col, -row) cross product
+    lateral = u[1] * -rel[:, 0] - (-u[0]) * rel[:, 1]
+    entry = rc[ds].astype(np.float64) + 0.5
+    goal = int(np.argmin(np.hypot(*(doors.center[mine] - entry).T)))
+    side = lateral[goal]
+    if abs(side) < 0.5 * hmax:
+        return None
+    seen = (np.abs(lateral) <= 2 * hmax + 4) & (along >= 0) & (along <= along[goal])
+    rank = int(np.count_nonzero(seen & (lateral * side > 0) & (np.arange(mine.size) != goal))) + 1
+    return rank, ("left" if side > 0 else "right")
+
+
+def _ordinal(n):
+    return _ORDINALS[n - 1] if 1 <= n <= len(_ORDINALS) else f"{n}th"
+
+
 # ---------------------------------------------------------------------------
 # Text
 # ---------------------------------------------------------------------------
@@ -387,9 +530,12 @@ def _clause(st, *, first, last, dist):
             main += f" ({dist})"
         return main
     if st.kind == "arrive" or (last and not first):
-        walk = f"walk {dist} to the destination" if dist else "walk to the destination"
-        if st.region in ("corridor", "hall") and dist:
-            walk = f"follow {_WHERE[st.region]} for {dist} to the destination"
+        walk = f"walk {dist}" if dist else "walk"
+        if st.region == "corridor" and dist:
+            walk = f"follow the corridor for {dist}"
+        elif st.region == "hall" and dist:
+            walk = f"cross the hall ({dist})"
+        walk += (" and go through the door" if st.door else "") + " to the destination"
         return ", ".join(p for p in (turn, walk) if p)
     if st.kind == "door":
         main = "go through the door"
@@ -420,13 +566,13 @@ def _sentence(members, *, first, last, length, unit):
         if n > 3:
             inner = members[1:-1]
             doors = sum(m.door for m in inner) + members[0].door
-            turns = sum(_direction(m.angle) != "straight" for m in inner)
+            dirs = [_direction(m.angle) for m in inner if _direction(m.angle) != "straight"]
             bits = []
+            if dirs:  # every turn with its direction
+                bits.append("turn " + ", then ".join(dirs))
             if doors:
-                bits.append(f"{doors} door{'s' * (doors > 1)}")
-            if turns:
-                bits.append(f"{turns} turn{'s' * (turns > 1)}")
-            middle = "continue" + (" past " + " and ".join(bits) if bits else "")
+                bits.append(f"go through {doors} door{'s' * (doors > 1)}")
+            middle = " and ".join(bits) if bits else "go on"
             clauses = [clauses[0].replace(" through the door", ""), middle, clauses[-1]]
         text = ", ".join(clauses[:-1]) + ", then " + clauses[-1] + f" ({dist} in all)"
     if last:
@@ -476,14 +622,14 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     --------
     >>> import numpy as np
     >>> from indoortopo.routing import Router
-    >>> free = np.zeros((7, 13), bool); free[1:6, 1:6] = free[1:6, 7:12] = True; free[3, 6] = True
+    >>> free = np.zeros((7, 33), bool); free[1:6, 1:16] = free[1:6, 17:32] = True; free[3, 16] = True
     >>> r = Router(free)
-    >>> g = guide(r, r.route((1.5, 3.5), (11.5, 3.5)), metres_per_pixel=0.5)
+    >>> g = guide(r, r.route((1.5, 3.5), (31.5, 3.5)), metres_per_pixel=0.5)
     >>> [i.kind for i in g.instructions]
     ['leave', 'arrive']
     >>> print(g.text, end="")
-    1. Leave the room through the door (3.5 m).
-    2. Walk 1.5 m to the destination; you have arrived.
+    1. Leave the room through the door (8.5 m).
+    2. Walk 6.5 m to the destination; you have arrived.
     """
     if not isinstance(router, Router):
         raise ArgumentError(f"router must be an indoortopo.routing.Router, got {type(router).__name__}")
@@ -506,13 +652,24 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     fine = _fine(router, route, segs, hall_height)
     unit, scale = _units(router, metres_per_pixel)
     d = route.distance * scale
+    theta = router.default_theta
+    min_len = MIN_LENGTH if unit == "m" else 4.0 * theta * router.pixel_size * scale
+    # the landmark of the destination: the n-th door on the left / right of the last corridor
+    landmark = None
+    if len(fine) >= 2 and fine[-2].region == "corridor":
+        landmark = _door_landmark(router, route, fine[-2])
+        if landmark is not None:
+            landmark = landmark + (fine[-2].door_start,)
+    fine = _merge(_split_at_waypoints(router, route, fine), d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
+    # the cuts at waypoints first (a waypoint ends a step), then by level
     cut_order = sorted(range(1, len(fine)),
-                       key=lambda i: (fine[i].level, -min(lengths[i - 1], lengths[i]), i))
+                       key=lambda i: (not fine[i].via, fine[i].level, -min(lengths[i - 1], lengths[i]), i))
+    budget = max(n_max, 1 + sum(1 for s in fine if s.via))  # one step per leg at least
     levels = sorted({fine[i].level for i in range(1, len(fine))})
     counts = tuple((lv, 1 + sum(fine[i].level <= lv for i in range(1, len(fine)))) for lv in levels)
-    chosen = sorted(cut_order[:n_max - 1])
+    chosen = sorted(cut_order[:budget - 1])
     level = max((fine[i].level for i in chosen), default=-1)
     bounds = [0, *chosen, len(fine)]
     out = []
@@ -532,13 +689,35 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         else:
             kind = members[0].kind
             text = _sentence(members, first=first, last=last, length=length, unit=unit)
+        nxt = bounds[k + 1]
+        if nxt < len(fine) and fine[nxt].via:  # the step ends at a waypoint
+            text = text[:-1] + f" to waypoint {fine[nxt].via}."
         ang = 0.0 if first else float(members[0].angle)
         out.append(Instruction(
             step=k + 1, kind=kind, direction="" if first else _direction(ang), angle=ang,
             length=length, dist_from=float(d[a]), dist_to=float(d[b]), start=int(a), stop=int(b),
             doors=int(sum(m.door for m in members)),
             turns=int(sum(m.turn for m in members[1:]) + (members[0].turn and not first)),
-            level=int(members[0].level) if not first else -1, text=text))
+            level=int(members[0].level) if not first else -1, text=text,
+            room_id=int(rooms.labels[tuple(route.pixels[b])]),
+            regions=(members[0].region, members[-1].region)))
+    where = None if landmark is None else next(
+        (j for j, x in enumerate(out) if x.start < landmark[2] <= x.stop), len(out) - 1)
+    if where is not None and where < len(out) - 1 and " go through the door" in out[where].text:
+        # the step that takes the door: "... and go through the third door on your right."
+        x = out[where]
+        door = f" go through the {_ordinal(landmark[0])} door on your {landmark[1]}"
+        head, _, tail = x.text.rpartition(" go through the door")
+        out[where] = replace(x, text=head + door + tail)
+    elif landmark is not None and out:
+        last_ins = out[-1]
+        phrase = f"the destination is the {_ordinal(landmark[0])} door on your {landmark[1]}"
+        text = last_ins.text.rstrip(".")
+        if last_ins.kind == "go":
+            text = text.replace("Go to the destination (", "Go (")
+        text = text.replace("; you have arrived", "").replace(" and go through the door to", " to")
+        text = text.replace("walk to the destination", "walk on").replace(" to the destination", "")
+        out[-1] = replace(last_ins, text=f"{text}; {phrase}; you have arrived.")
     thresholds = {"theta": int(router.default_theta) if segs.by == "rooms" else None,
                   "hall_height": float(hall_height), "corridor_ratio": float(CORRIDOR_RATIO),
                   "turn_angle": TURN_ANGLE, "straight_angle": STRAIGHT_ANGLE}
@@ -732,7 +911,8 @@ def _write_bytes(p, fmt, data):
 
 
 def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="height", blend=0.5,
-                 corner_cutting=False, snap_tolerance=None, progress=None):
+                 corner_cutting=False, snap_tolerance=None, rooms=None, room_options=None,
+                 progress=None):
     """Route, instructions and layers on a plan, as the CLI and QGIS run it.
 
     Parameters
@@ -742,7 +922,7 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
         Map coordinates in the plan's CRS.
     via : sequence of (float, float)
     max_instructions : int
-    weighting, blend, corner_cutting, snap_tolerance
+    weighting, blend, corner_cutting, snap_tolerance, rooms, room_options
         As for :class:`~indoortopo.routing.Router`.
     progress : callable, optional
         ``progress(fraction, message)``; return False to cancel.
@@ -763,7 +943,8 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     1. Go to the destination (4.5 m through 1 door); you have arrived.
     """
     router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
-                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance)
+                               corner_cutting=corner_cutting, snap_tolerance=snap_tolerance,
+                               rooms=rooms, room_options=room_options)
     prog(0.3, "searching the route")
     route = router.route(start, goal, via=via)
     prog(0.5, "segmenting rooms and doors")
