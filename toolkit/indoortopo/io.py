@@ -32,7 +32,7 @@ import os
 import re
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -140,6 +140,12 @@ class Floorplan:
         or pixel units).
     source : str
         One line saying where the plan came from and how it was read.
+    unknown : numpy.ndarray of bool, shape (rows, cols), or None
+        ``True`` where an occupancy grid (a robot's scan) has not observed
+        the space: neither wall nor floor.  Unknown pixels are never free
+        (they are blocked for the pyramid).  None (the default) for a plan
+        that is only walkable / blocked; :func:`read_floorplan` fills it
+        from a ROS YAML's thresholds or the grey of unknown space.
 
     Notes
     -----
@@ -159,6 +165,7 @@ class Floorplan:
     transform: Affine
     crs: "str | None"
     source: str
+    unknown: "np.ndarray | None" = None
 
     def __post_init__(self):
         free = self.free
@@ -184,6 +191,22 @@ class Floorplan:
             )
         if not isinstance(self.source, str):
             raise ArgumentError(f"Floorplan.source must be a str, got {type(self.source).__name__}")
+        unknown = self.unknown
+        if unknown is not None:
+            if not isinstance(unknown, np.ndarray) or unknown.dtype != np.bool_ or unknown.shape != free.shape:
+                desc = f"{unknown.dtype} array of shape {unknown.shape}" if isinstance(unknown, np.ndarray) \
+                    else type(unknown).__name__
+                raise FloorplanError(
+                    f"Floorplan.unknown must be None or a bool array of the plan's shape {free.shape}, "
+                    f"got {desc}"
+                )
+            if (unknown & free).any():
+                raise FloorplanError(
+                    "Floorplan.unknown overlaps Floorplan.free: a pixel cannot be both walkable and "
+                    "unobserved; pass free & ~unknown"
+                )
+            if not unknown.flags.c_contiguous:
+                object.__setattr__(self, "unknown", np.ascontiguousarray(unknown))
 
     @property
     def shape(self):
@@ -532,7 +555,7 @@ def _grey_from_channels(channels, palette):
 # ---------------------------------------------------------------------------
 
 
-def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_size=None):
+def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_size=None, unknown="auto"):
     """Read a floorplan file into a :class:`Floorplan`.
 
     Parameters
@@ -557,6 +580,13 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
         georeferencing; gives ``Affine(s, 0, 0, 0, -s, rows * s)`` (origin
         at the lower-left corner, y up) and ``crs=None``.  An error for a
         georeferenced raster, a ROS YAML (it has ``resolution``).
+    unknown : "auto", int, sequence of int or None, default "auto"
+        Grey value(s) of unobserved space in an occupancy grid (a robot's
+        scan), kept as :attr:`Floorplan.unknown`.  ``"auto"``: the grey of
+        ROS maps, 205 (``map_saver``) or 127 and 128 (other tools), when it
+        is blocked and covers at least 1 % of an 8-bit image.  ``None``: no
+        unknown mask.  A ROS YAML always uses its thresholds (unknown where
+        ``free_thresh <= p <= occupied_thresh``); only ``None`` turns that off.
 
     Returns
     -------
@@ -593,7 +623,8 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
     relative to the YAML; colour channels are averaged (alpha ignored, as
     ROS does); ``p = (255 - v) / 255`` (``negate: 0``) or ``v / 255``
     (``negate: 1``); free where ``p < free_thresh``, so unknown and occupied
-    are blocked.  ``mode: raw`` takes value 0 as free.  The transform puts
+    are blocked; unknown where ``p <= occupied_thresh`` too (trinary and
+    scale modes).  ``mode: raw`` takes value 0 as free and 255 as unknown.  The transform puts
     the lower-left pixel corner at ``origin`` (y up), rotated by ``yaw``
     about it; ``crs`` is None.
 
@@ -609,6 +640,7 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
     free_threshold = _check_threshold(free_threshold)
     invert = _check_invert(invert)
     pixel_size = _check_pixel_size(pixel_size)
+    unknown = _check_unknown(unknown)
     if band is not None and (isinstance(band, bool) or not isinstance(band, (int, np.integer))):
         raise ArgumentError(f"band must be a 1-based band number (int), got {band!r}")
     suffix = p.suffix.lower()
@@ -619,7 +651,8 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
                     f"{option}= does not apply to the ROS map YAML {p}: its resolution, "
                     "negate and free_thresh decide; remove the option"
                 )
-        return _read_ros_yaml(p, invert)
+        plan = _read_ros_yaml(p, invert)
+        return plan if unknown is not None else replace(plan, unknown=None)
     if suffix == ".map" and _looks_like_movingai(p):
         for value, option in ((band, "band"), (free_threshold, "free_threshold")):
             if value is not None:
@@ -627,7 +660,46 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
                     f"{option}= does not apply to the Moving AI map {p}; remove the option"
                 )
         return _read_movingai(p, invert, pixel_size)
-    return _read_raster(p, band, free_threshold, invert, pixel_size)
+    return _read_raster(p, band, free_threshold, invert, pixel_size, unknown)
+
+
+#: Grey values of unknown space that ``unknown="auto"`` looks for (ROS map_saver; other tools).
+UNKNOWN_GREYS = ((205,), (127, 128))
+#: ... when they cover at least this share of the image.
+UNKNOWN_SHARE = 0.01
+
+
+def _check_unknown(unknown):
+    """``unknown`` as "auto", None or a tuple of grey values (ArgumentError otherwise)."""
+    if unknown is None or (isinstance(unknown, str) and unknown == "auto"):
+        return unknown
+    values = unknown if isinstance(unknown, (list, tuple)) else (unknown,)
+    if not values or not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and 0 <= v <= 65535
+                             for v in values):
+        raise ArgumentError(
+            f"unknown must be 'auto', None or the grey value(s) of unknown space (integers 0-65535), "
+            f"got {unknown!r}"
+        )
+    return tuple(int(v) for v in values)
+
+
+def _unknown_mask(grey, free, unknown):
+    """(mask or None, description) of the unknown pixels of a grey image (see :func:`read_floorplan`)."""
+    if unknown is None or grey.dtype == np.bool_ or not np.issubdtype(grey.dtype, np.integer):
+        return None, None
+    if unknown == "auto":
+        if grey.dtype != np.uint8 or not grey.size:
+            return None, None
+        counts = np.bincount(grey.ravel(), minlength=256)
+        for values in UNKNOWN_GREYS:
+            if counts[list(values)].sum() >= UNKNOWN_SHARE * grey.size:
+                mask = np.isin(grey, values) & ~free
+                if mask.any():
+                    return mask, f"unknown grey {'/'.join(map(str, values))} (auto)"
+        return None, None
+    mask = np.isin(grey, unknown)
+    mask &= ~free
+    return mask, f"unknown grey {'/'.join(map(str, unknown))}"
 
 
 def _input_path(path):
@@ -754,7 +826,7 @@ def _colormap(ds):
         return None
 
 
-def _read_raster(p, band, free_threshold, invert, pixel_size):
+def _read_raster(p, band, free_threshold, invert, pixel_size, unknown=None):
     with _OpenRaster(p) as opened:
         ds = opened.ds
         if ds.count == 0:
@@ -813,11 +885,12 @@ def _read_raster(p, band, free_threshold, invert, pixel_size):
     if alpha_valid is not None:
         valid = alpha_valid if valid is None else (valid & alpha_valid)
     free, desc = _threshold(grey, free_threshold, name=f"raster {p}", error=FormatError)
-    del grey
     free = _finish(
         free, valid, invert, name=f"raster {p}", threshold_desc=desc, allow_all_free=False
     )
-    parts = [f"{p} ({driver}", colour, desc]
+    unknown, unknown_desc = _unknown_mask(grey, free, unknown)
+    del grey
+    parts = [f"{p} ({driver}", colour, desc] + ([unknown_desc] if unknown_desc else [])
     if invert:
         parts.append("inverted")
     if valid is not None:
@@ -826,7 +899,7 @@ def _read_raster(p, band, free_threshold, invert, pixel_size):
         parts.append(f"world file {world.name}")
     if pixel_size is not None:
         parts.append(f"pixel_size {pixel_size:g}")
-    return Floorplan(free, transform, crs, ", ".join(parts) + ")")
+    return Floorplan(free, transform, crs, ", ".join(parts) + ")", unknown)
 
 
 def _read_ros_yaml(p, invert):
@@ -861,7 +934,7 @@ def _read_ros_yaml(p, invert):
     if resolution <= 0:
         raise FormatError(f"ROS map YAML {p}: 'resolution' must be positive, got {resolution}")
     free_thresh = number("free_thresh", 0.196, 0.0, 1.0)
-    number("occupied_thresh", 0.65, 0.0, 1.0)
+    occupied_thresh = number("occupied_thresh", 0.65, 0.0, 1.0)
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
         raise FormatError(f"ROS map YAML {p}: 'negate' must be 0 or 1, got {negate!r}")
@@ -918,14 +991,21 @@ def _read_ros_yaml(p, invert):
         avg = full - avg
     if mode == "raw":
         free = avg == 0
+        unknown = avg == full
         desc = "mode raw, value 0 = free"
     else:
         occupancy = (full - avg) / full
         free = occupancy < free_thresh
+        unknown = occupancy <= occupied_thresh  # and not free: ROS map_server's "unknown" (-1)
         desc = f"mode {mode}, free where occupancy < free_thresh={free_thresh:g}"
     free = _finish(
         free, None, invert, name=f"ROS map {p}", threshold_desc=desc, allow_all_free=False
     )
+    unknown &= ~free
+    if unknown.any():
+        desc += f", unknown where occupancy <= occupied_thresh={occupied_thresh:g}"
+    else:
+        unknown = None
     # Lower-left pixel corner at the origin, y up, then rotated by yaw about it.
     cos, sin = math.cos(yaw), math.sin(yaw)
     top = rows * resolution
@@ -938,7 +1018,7 @@ def _read_ros_yaml(p, invert):
         + (", inverted" if invert else "")
         + f", resolution {resolution:g}, origin ({ox:g}, {oy:g}, {yaw:g}))"
     )
-    return Floorplan(free, transform, None, source)
+    return Floorplan(free, transform, None, source, unknown)
 
 
 def _read_movingai(p, invert, pixel_size):

@@ -11,6 +11,8 @@ which may return ``False`` to cancel (raising
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numpy as np
+
 from . import vector
 from ._validate import Progress
 from .errors import ArgumentError
@@ -190,7 +192,8 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     """
     _check_plan(plan)
     metric = "pixel_size" in _method_options(method)  # the method can use the scale
-    openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None)
+    scan = plan.unknown is not None and bool(plan.unknown.any())
+    openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None, scan)
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
         raise ArgumentError(
@@ -202,7 +205,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     prog = Progress(progress)
     prog(0.0, "computing heights")
     pyr = contraction_pyramid(plan.free)
-    if openings:  # the rooms come from the cut plan's tree; the plan's own is built on demand
+    if openings or scan:  # the rooms come from the cut (or turned) plan's tree; the plan's own on demand
         tree = None
     else:
         prog(0.2, "building the component tree")
@@ -210,6 +213,13 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if metric else {}
-    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture, **options)
-    prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
+    if scan:
+        prog(0.6, f"the plan is a scan ({np.count_nonzero(plan.unknown) / plan.unknown.size:.0%} unknown space): "
+                  "segmenting it as one")
+    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture,
+                          unknown=plan.unknown, **options)
+    if rooms.notes:
+        prog(0.8, rooms.notes)
+    extra = f", {rooms.unassigned} free px unassigned" if rooms.unassigned else ""
+    prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors{extra}")
     return RoomsResult(plan=plan, pyramid=pyr, rooms=rooms, _tree=tree, _progress=prog)

@@ -87,6 +87,12 @@ class Rooms:
         Per room, the kernel indices (tree kernels) that form it.
     doors : Doors
     method : str
+    unassigned : int
+        Free pixels left without a room (label 0): on a scan, the ray
+        fragments (see ``segment_rooms(scan=...)``); 0 otherwise.
+    notes : str
+        How the plan was read as a map kind, e.g. ``"scan, walls 19.8
+        degrees off the axes: segmented upright"``; empty for a plan.
     """
 
     labels: np.ndarray
@@ -99,6 +105,8 @@ class Rooms:
     doors: Doors
     method: str
     walkable: np.ndarray
+    unassigned: int = 0
+    notes: str = ""
 
     @property
     def adjacency(self):
@@ -123,7 +131,8 @@ METHODS = {"paper": _paper, "merge": _methods.merge_kernels}
 """Room methods by name: ``f(pyramid, tree, **options) -> room index (0..) of every kernel``."""
 
 
-def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furniture=None, **options):
+def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furniture=None, unknown=None,
+                  scan=None, **options):
     """Segment the free space into rooms and find the doors between them.
 
     Parameters
@@ -153,8 +162,22 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         (at most 2 m along rows, columns and diagonals, at most 3 m across)
         and touch only this room get its label, so ``labels`` is then
         nonzero on those blocked pixels and ``area`` counts them.  Needs the
-        method option ``pixel_size``; default: on when it is given.  See
+        method option ``pixel_size``; default: on when it is given, except
+        on a scan (``scan``).  See
         :mod:`indoortopo._furniture`.
+    unknown : array_like of bool, shape (rows, cols), optional
+        Unobserved space of an occupancy grid (``Floorplan.unknown``): it
+        makes the plan a scan (see ``scan``) and tells ray fragments from
+        rooms.
+    scan : bool, optional
+        Segment the plan as a robot's scan (see :mod:`indoortopo._scans`):
+        turned upright when its walls are off the image axes, the merge
+        method's ``persistence`` at 2 layers and ``contact`` at 0.2 unless
+        given (clutter leaves ragged borders), and free components of at most
+        0.5 m2 that touch unknown space left unassigned (ray fragments; they
+        count in ``Rooms.unassigned``).  Doors are found on the plan itself.
+        Default: on when ``unknown`` has a pixel.  ``scan=False`` segments a
+        scan as a drawing.
     **options
         Options of the method (``"merge"``: ``persistence``, ``saddle_low``,
         ``saddle_high``, ``pocket``, ``contact``, ``pixel_size``,
@@ -196,18 +219,40 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     if tree is not None and (not isinstance(tree, ComponentTree) or tree.basins.shape != pyramid.shape):
         raise TypeError("tree must be the ComponentTree of this pyramid (same shape)")
     allowed = _method_options(method)
-    unknown = sorted(set(options) - set(allowed))
-    if unknown:
+    bad = sorted(set(options) - set(allowed))
+    if bad:
         raise _validate.ArgumentError(
-            f"method {method!r} has no option {', '.join(map(repr, unknown))}; "
+            f"method {method!r} has no option {', '.join(map(repr, bad))}; "
             f"its options are: {', '.join(allowed) or 'none'}"
         )
-    openings, furniture = _default_steps(openings, furniture, options.get("pixel_size") is not None)
+    if unknown is not None:
+        unknown = np.asarray(unknown)
+        if unknown.dtype != np.bool_ or unknown.shape != pyramid.shape:
+            raise _validate.ArgumentError(
+                f"unknown must be a bool mask of the plan's shape {pyramid.shape}, got "
+                f"{unknown.dtype} of shape {unknown.shape}; pass Floorplan.unknown"
+            )
+    if scan is None:
+        scan = unknown is not None and bool(unknown.any())
+    openings, furniture = _default_steps(openings, furniture, options.get("pixel_size") is not None, scan)
+    size = None
     if openings or furniture:
         what = "openings" if openings else "furniture"
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
-    r = _with_openings(pyramid, method, options, size) if openings else None
+    if scan:
+        from . import _scans
+
+        if size is None and options.get("pixel_size") is not None:
+            size = _metres(options, method, "scan")
+        r, notes = _scans.segment_scan(pyramid, unknown, method=method, openings=openings,
+                                       furniture=furniture, options=options, pixel_size=size)
+        r = replace(r, notes=notes)
+        tree = None  # the labels are the scan's own array
+    else:
+        r = None
+    if r is None:
+        r = _with_openings(pyramid, method, options, size) if openings else None
     own = r is not None  # labels of the cut plan's own tree, not shared with the caller
     if r is None:
         if tree is None:  # not before the openings: they segment a cut plan with its own tree
@@ -224,9 +269,15 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     return r
 
 
-def _default_steps(openings, furniture, scaled):
-    """``openings`` and ``furniture`` as booleans: None (the default) means on when the scale is known."""
-    return (scaled if openings is None else bool(openings)), (scaled if furniture is None else bool(furniture))
+def _default_steps(openings, furniture, scaled, scan=False):
+    """``openings`` and ``furniture`` as booleans: None (the default) means on when the scale is known.
+
+    On a scan furniture is off by default: its blocked clutter is what the
+    sensor saw, and its rooms stay on the observed free space.
+    """
+    furniture_default = scaled and not scan
+    return (scaled if openings is None else bool(openings)), (furniture_default if furniture is None
+                                                             else bool(furniture))
 
 
 def _method_options(method):

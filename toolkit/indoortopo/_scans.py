@@ -1,0 +1,352 @@
+"""Rooms of occupancy grids made by a robot (SLAM scans), behind ``segment_rooms(scan=True)``.
+
+A scan differs from a drawing in three ways that matter to the pyramid:
+
+* its walls are rarely along the image axes (the robot starts at any
+  heading), and the chessboard distance, the openings' row and column
+  chords and the furniture's runs are all axis-bound: a wall 20 degrees off
+  the axes becomes a staircase of one-layer ridges and many kernels;
+* clutter (furniture legs, people, glass, sensor noise) leaves a ragged
+  border, so pass heights between two pieces of one room lie a layer or two
+  under their peaks, more than the one-layer staircase of a drawing;
+* laser rays fan out into unknown space through doors and gaps, and leave
+  isolated slivers of free pixels.
+
+So on a scan the room step (:func:`segment_scan`)
+
+1. finds the dominant wall direction (the angle, modulo 90 degrees, of the
+   gradient of the free mask at the pixels on both sides of its border, averaged as
+   ``exp(4 i theta)`` weighted by the gradient's length) and, when it is at
+   least :data:`MIN_SKEW_DEG` off the axes and the walls agree on it
+   (:data:`MIN_AGREEMENT`), segments the plan turned upright (nearest
+   neighbour, the canvas grown to hold it) and samples the labels back;
+   free pixels the turned grid missed take a labelled neighbour's room;
+2. segments with the merge method's ``persistence`` at
+   :data:`PERSISTENCE` layers and its ``contact`` rule at :data:`CONTACT`
+   (two pieces whose shared border is at least that share of the smaller
+   one's perimeter are one room), unless the caller sets them;
+3. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
+   that touch unknown space, and gives every other room of at most that
+   area to the neighbour it shares the longest border with (pieces cut off
+   by clutter or by the turned grid).  The fragments are left unlabelled and counted in
+   ``Rooms.unassigned``.  Rays that hang off a room are merged into the room
+   they come from by the merge rules (a ray is a pocket of height 1 next to
+   the room's peak).
+
+Doors are then found on the plan itself, from the boundaries of the labels,
+with the same door lines as every other method.
+"""
+
+import math
+from types import SimpleNamespace
+
+import numba as nb
+import numpy as np
+
+__all__ = []
+
+_jit = nb.njit(cache=True, nogil=True)
+_pjit = nb.njit(cache=True, nogil=True, parallel=True)
+
+#: Turn the plan upright when its walls are at least this many degrees off the image axes ...
+MIN_SKEW_DEG = 1.5
+#: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions).
+MIN_AGREEMENT = 0.15
+#: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
+PERSISTENCE = 2
+CONTACT = 0.2
+#: Free components of at most this area (m2) that touch unknown space are ray fragments, not rooms.
+FRAGMENT_M2 = 0.5
+
+
+@_pjit
+def _angle_sums(free):
+    """Per row: sums of w cos(4 theta), w sin(4 theta) and w over the pixels by the border of ``free``."""
+    rows, cols = free.shape
+    acc = np.zeros((rows, 3))
+    for r in nb.prange(1, rows - 1):
+        for c in range(1, cols - 1):
+            v = free[r, c]
+            if (free[r - 1, c - 1] == v and free[r - 1, c] == v and free[r - 1, c + 1] == v and free[r, c - 1] == v
+                    and free[r, c + 1] == v and free[r + 1, c - 1] == v and free[r + 1, c] == v
+                    and free[r + 1, c + 1] == v):
+                continue
+            gx = (np.float64(free[r - 1, c + 1]) + 2.0 * free[r, c + 1] + free[r + 1, c + 1]
+                  - free[r - 1, c - 1] - 2.0 * free[r, c - 1] - free[r + 1, c - 1])
+            gy = (np.float64(free[r + 1, c - 1]) + 2.0 * free[r + 1, c] + free[r + 1, c + 1]
+                  - free[r - 1, c - 1] - 2.0 * free[r - 1, c] - free[r - 1, c + 1])
+            w = math.hypot(gx, gy)
+            if w > 0.0:
+                t = 4.0 * math.atan2(gy, gx)
+                acc[r, 0] += w * math.cos(t)
+                acc[r, 1] += w * math.sin(t)
+                acc[r, 2] += w
+    return acc
+
+
+def dominant_angle(free):
+    """(angle in degrees in (-45, 45], agreement in [0, 1]) of the walls of a free mask.
+
+    The angle is that of the wall directions modulo 90 degrees, in the
+    (col, row) frame of the image; turning the plan by it (:func:`turn`)
+    puts the walls along the axes.
+
+    >>> import numpy as np
+    >>> free = np.zeros((40, 60), bool); free[5:30, 8:50] = True
+    >>> a, agreement = dominant_angle(free)
+    >>> abs(a) < 1e-9, agreement > 0.5
+    (True, True)
+    """
+    acc = _angle_sums(np.ascontiguousarray(free, dtype=np.uint8)).sum(axis=0)
+    if acc[2] <= 0:
+        return 0.0, 0.0
+    angle = math.degrees(math.atan2(acc[1], acc[0]) / 4.0)
+    return angle, math.hypot(acc[0], acc[1]) / acc[2]
+
+
+def _frame(shape, angle):
+    """Shape of the turned canvas, and the cosine and sine of the turn."""
+    t = math.radians(angle)
+    cs, sn = math.cos(t), math.sin(t)
+    rows, cols = shape
+    r2 = int(math.ceil(abs(rows * cs) + abs(cols * sn))) + 2
+    c2 = int(math.ceil(abs(cols * cs) + abs(rows * sn))) + 2
+    return (r2, c2), cs, sn
+
+
+@_pjit
+def _turn(free, out, cs, sn):
+    """``out[q] = free[src(q)]``: nearest-neighbour turn of ``free`` into the canvas ``out``."""
+    rows, cols = free.shape
+    r2, c2 = out.shape
+    hr, hc = (rows - 1) / 2.0, (cols - 1) / 2.0
+    hr2, hc2 = (r2 - 1) / 2.0, (c2 - 1) / 2.0
+    for i in nb.prange(r2):
+        yr = i - hr2
+        for j in range(c2):
+            xr = j - hc2
+            x = cs * xr - sn * yr
+            y = sn * xr + cs * yr
+            r = int(math.floor(y + hr + 0.5))
+            c = int(math.floor(x + hc + 0.5))
+            if 0 <= r < rows and 0 <= c < cols:
+                out[i, j] = free[r, c]
+
+
+@_pjit
+def _sample_back(lab2, free, out, cs, sn):
+    """``out[p] = lab2[q(p)]`` for the free pixels p of the plan: the turned labels sampled back."""
+    rows, cols = free.shape
+    r2, c2 = lab2.shape
+    hr, hc = (rows - 1) / 2.0, (cols - 1) / 2.0
+    hr2, hc2 = (r2 - 1) / 2.0, (c2 - 1) / 2.0
+    for r in nb.prange(rows):
+        y = r - hr
+        for c in range(cols):
+            if not free[r, c]:
+                continue
+            x = c - hc
+            xr = cs * x + sn * y
+            yr = -sn * x + cs * y
+            i = int(math.floor(yr + hr2 + 0.5))
+            j = int(math.floor(xr + hc2 + 0.5))
+            if 0 <= i < r2 and 0 <= j < c2:
+                out[r, c] = lab2[i, j]
+
+
+def turn(free, angle):
+    """``free`` turned by ``angle`` degrees (see :func:`dominant_angle`) on a canvas that holds it."""
+    shape, cs, sn = _frame(free.shape, angle)
+    out = np.zeros(shape, dtype=bool)
+    _turn(np.ascontiguousarray(free, dtype=bool), out, cs, sn)
+    return out
+
+
+def sample_back(labels2, free, angle):
+    """Labels of the free pixels of ``free`` from the labels of the plan turned by ``angle``."""
+    _, cs, sn = _frame(free.shape, angle)
+    out = np.zeros(free.shape, dtype=np.int32)
+    _sample_back(np.ascontiguousarray(labels2, dtype=np.int32), np.ascontiguousarray(free), out, cs, sn)
+    return out
+
+
+@_jit
+def _touching(rr, cc, comp, unknown, hit):
+    """``hit[comp[p]] = True`` for every pixel p = (rr, cc) with an unknown 8-neighbour."""
+    rows, cols = unknown.shape
+    for j in range(rr.shape[0]):
+        r, c = rr[j], cc[j]
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                y, x = r + dr, c + dc
+                if 0 <= y < rows and 0 <= x < cols and unknown[y, x]:
+                    hit[comp[r, c]] = True
+
+
+def ray_fragments(free, unknown, max_pixels):
+    """Mask of the free components of at most ``max_pixels`` pixels that touch ``unknown`` (8-connected)."""
+    from scipy import ndimage
+
+    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
+    size = np.bincount(comp.ravel(), minlength=n + 1)
+    small = size <= max_pixels
+    small[0] = False
+    if not small.any():
+        return np.zeros(free.shape, dtype=bool)
+    rr, cc = np.nonzero(small[comp])
+    hit = np.zeros(n + 1, dtype=np.bool_)
+    _touching(rr.astype(np.int64), cc.astype(np.int64), comp, np.ascontiguousarray(unknown), hit)
+    return hit[comp]
+
+
+def label_pairs(labels, padded_height):
+    """Boundary pairs of a label raster in the form of ``ComponentTree._pairs`` (8-neighbourhood).
+
+    Returns (a, b, level, p, q, width): labels a < b, ``level = min(h_p, h_q)``,
+    padded flat indices p (in a) and q (in b), and the padded width.
+    """
+    rows, cols = labels.shape
+    lp = np.zeros((rows + 2, cols + 2), dtype=np.int32)
+    lp[1:-1, 1:-1] = labels
+    width = cols + 2
+    lf = lp.ravel()
+    hf = np.asarray(padded_height).ravel()
+    idx = np.flatnonzero(lf)
+    parts = []
+    for off in (1, width - 1, width, width + 1):  # E, SW, S, SE
+        j = idx + off
+        keep = (lf[j] != 0) & (lf[j] != lf[idx])
+        parts.append((idx[keep], j[keep]))
+    i = np.concatenate([x for x, _ in parts])
+    j = np.concatenate([y for _, y in parts])
+    la, lb = lf[i], lf[j]
+    swap = la > lb
+    p = np.where(swap, j, i).astype(np.int64)
+    q = np.where(swap, i, j).astype(np.int64)
+    a = np.minimum(la, lb).astype(np.int32)
+    b = np.maximum(la, lb).astype(np.int32)
+    level = np.minimum(hf[i], hf[j]).astype(np.int32)
+    return a, b, level, p, q, width
+
+
+def absorb_small(labels, max_pixels, rounds=3):
+    """Give every room of at most ``max_pixels`` pixels to the neighbour it shares the longest border with, in place.
+
+    Pieces of one room cut apart by the turned grid and by clutter, too small
+    to be rooms; a room only joins a larger neighbour, so no cycle forms.
+    Rooms with no neighbour stay.
+    """
+    zero = np.zeros((labels.shape[0] + 2, labels.shape[1] + 2), dtype=np.int32)
+    for _ in range(rounds):
+        n = int(labels.max())
+        area = np.bincount(labels.ravel(), minlength=n + 1)
+        small = (area <= max_pixels) & (area > 0)
+        small[0] = False
+        if not small.any():
+            return labels
+        a, b = label_pairs(labels, zero)[:2]
+        a = a.astype(np.int64)
+        b = b.astype(np.int64)
+        src, dst = np.r_[a, b], np.r_[b, a]
+        keep = small[src] & ((area[dst] > area[src]) | ((area[dst] == area[src]) & (dst < src)))
+        src, dst = src[keep], dst[keep]
+        if not src.size:
+            return labels
+        key, count = np.unique(src * (n + 1) + dst, return_counts=True)
+        s, t = key // (n + 1), key % (n + 1)
+        order = np.lexsort((-area[t], -count, s))  # per small room: longest border, then the larger room
+        s, t = s[order], t[order]
+        first = np.r_[True, s[1:] != s[:-1]]
+        lut = np.arange(n + 1, dtype=np.int64)
+        lut[s[first]] = t[first]
+        for _ in range(64):  # follow chains of small rooms joining ever larger ones
+            nxt = lut[lut]
+            if (nxt == lut).all():
+                break
+            lut = nxt
+        labels[...] = lut[labels]
+    return labels
+
+
+def scan_options(method, options):
+    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set."""
+    from . import _methods, rooms
+
+    if rooms.METHODS.get(method) is _methods.merge_kernels:
+        return {"persistence": PERSISTENCE, "contact": CONTACT, **options}
+    return dict(options)
+
+
+def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixel_size):
+    """Rooms of a scan (see the module notes); ``segment_rooms`` has validated the arguments.
+
+    Returns
+    -------
+    rooms : Rooms
+    note : str
+        What was done, for the progress output.
+    """
+    from . import _openings, rooms as _rooms
+    from .pyramid import contraction_pyramid
+
+    free = pyramid.free
+    angle, agreement = dominant_angle(free)
+    upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
+    opts = scan_options(method, options)
+    if upright:
+        plan2 = contraction_pyramid(turn(free, angle))
+    else:
+        plan2 = pyramid
+    r2 = _rooms.segment_rooms(plan2, method=method, openings=openings, furniture=False, scan=False, **opts)
+    if upright:
+        labels = sample_back(r2.labels, free, angle)
+        rr, cc = np.nonzero(free & (labels == 0))
+        if rr.size:
+            _openings.fill_from_neighbours(labels, free, rr.astype(np.int64), cc.astype(np.int64))
+    else:
+        labels = np.array(r2.labels, dtype=np.int32, copy=True)
+    dropped = 0
+    if pixel_size is not None:
+        limit = int(FRAGMENT_M2 / pixel_size ** 2)
+        if unknown is not None:
+            frag = ray_fragments(free, unknown, limit)
+            dropped = int(np.count_nonzero(frag))
+            labels[frag] = 0
+        absorb_small(labels, limit)
+    unassigned = int(np.count_nonzero(free & (labels == 0)))
+    # renumber 1..n by first pixel, keeping the turned plan's kernels of each room
+    present = np.bincount(labels.ravel(), minlength=r2.count + 1)[1:] > 0
+    old = np.flatnonzero(present) + 1
+    flat = labels.ravel()
+    first = np.full(r2.count + 1, flat.size, dtype=np.int64)
+    nz = np.flatnonzero(flat)
+    np.minimum.at(first, flat[nz], nz)
+    old = old[np.argsort(first[old], kind="stable")]
+    lut = np.zeros(r2.count + 1, dtype=np.int32)
+    lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
+    labels = lut[labels]
+    n = int(old.size)
+    kernels = tuple(r2.kernels[k - 1] for k in old)
+    height = pyramid.height
+    area = np.bincount(labels.ravel(), minlength=n + 1)[1:].astype(np.int64)
+    # representative: the highest pixel of each room (first in scan order among ties)
+    flat_l = labels.ravel()
+    nz = np.flatnonzero(flat_l)
+    hv = height.ravel()[nz].astype(np.int64)
+    order = np.lexsort((nz, -hv, flat_l[nz]))
+    head = order[np.r_[True, flat_l[nz][order][1:] != flat_l[nz][order][:-1]]] if nz.size else order
+    pix = nz[head]
+    rep = np.stack([pix // labels.shape[1], pix % labels.shape[1]], axis=1).astype(np.int64)
+    max_height = hv[head].astype(np.int32)
+    pairs = label_pairs(labels, pyramid._padded)
+    ident = np.arange(n + 1, dtype=np.int32)
+    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), ident, n, pyramid._mask)
+    result = _rooms.Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
+                          kernel_level=max_height - 1, kernels=kernels, doors=doors, method=method,
+                          walkable=area, unassigned=unassigned)
+    note = "scan"
+    if upright:
+        note += f", walls {angle:.1f} degrees off the axes: segmented upright"
+    if dropped:
+        note += f", {dropped} px of ray fragments left unassigned"
+    return result, note
