@@ -48,8 +48,9 @@ __all__ = []
 _jit = nb.njit(cache=True, nogil=True)
 _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
-#: Turn the plan upright when its walls are at least this many degrees off the image axes ...
-MIN_SKEW_DEG = 1.5
+#: Turn the plan upright when its walls are at least this many degrees off the image axes (a smaller skew
+#: costs the pyramid little, and the resampling more) ...
+MIN_SKEW_DEG = 5.0
 #: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions).
 MIN_AGREEMENT = 0.15
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
@@ -102,6 +103,18 @@ def dominant_angle(free):
         return 0.0, 0.0
     angle = math.degrees(math.atan2(acc[1], acc[0]) / 4.0)
     return angle, math.hypot(acc[0], acc[1]) / acc[2]
+
+
+def wall_angle(free, rounds=2):
+    """:func:`dominant_angle`, refined: the 3 x 3 gradient of a pixel staircase leans to the axes, so the
+    plan is turned by the estimate and the rest measured again (``rounds`` estimates in all)."""
+    angle, agreement = dominant_angle(free)
+    for _ in range(rounds - 1):
+        if abs(angle) < 0.5:
+            break
+        rest, agreement = dominant_angle(turn(free, angle))
+        angle += rest
+    return angle, agreement
 
 
 def _frame(shape, angle):
@@ -290,7 +303,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     from .pyramid import contraction_pyramid
 
     free = pyramid.free
-    angle, agreement = dominant_angle(free)
+    angle, agreement = wall_angle(free)
     upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
     opts = scan_options(method, options)
     if upright:
@@ -350,3 +363,34 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     if dropped:
         note += f", {dropped} px of ray fragments left unassigned"
     return result, note
+
+
+def islands(rooms, free):
+    """Rooms cut off in the room graph from rooms they share a free component with.
+
+    The connected parts of the room graph (rooms joined by doors) must be the
+    connected parts (8-connected) of the labelled free space.  Returns the
+    number of free components whose rooms fall into more than one part of
+    the graph (0 when the property holds).
+    """
+    from scipy import ndimage
+
+    labels = rooms.labels
+    n = rooms.count
+    parent = np.arange(n + 1)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for a, b in zip(rooms.doors.room_a.tolist(), rooms.doors.room_b.tolist()):
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    part = np.array([find(x) for x in range(n + 1)])
+    comp, _ = ndimage.label(free & (labels > 0), structure=np.ones((3, 3), dtype=bool))
+    m = comp > 0
+    pairs = np.unique(np.stack([comp[m], part[labels[m]]], axis=1), axis=0)
+    return int(np.count_nonzero(np.bincount(pairs[:, 0]) > 1))

@@ -1,0 +1,258 @@
+"""Scans: unknown space read from occupancy grids, ray fragments, the island property, turned plans."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+
+from indoortopo import _scans, io, synthetic
+from indoortopo.errors import ArgumentError, FloorplanError
+from indoortopo.jobs import rooms_job
+from indoortopo.rooms import segment_rooms
+
+from test_io import ROS_IMAGE, ros_map, write_test_raster
+
+ROSE2 = Path(__file__).resolve().parents[3] / "shared" / "data" / "rooms" / "rose2-dev"
+EIGHT = np.ones((3, 3), dtype=bool)
+
+
+# ---------------------------------------------------------------------------
+# reading unknown space
+# ---------------------------------------------------------------------------
+
+
+def test_ros_yaml_unknown_between_the_thresholds(tmp_path):
+    fp = io.read_floorplan(ros_map(tmp_path))
+    # p = (255 - v) / 255: 205 -> 0.196 (not < free_thresh, <= occupied_thresh 0.65): unknown;
+    # 0, 49, 50 -> p >= 0.80: occupied; 254, 255 free.
+    np.testing.assert_array_equal(fp.unknown, [[False, True, False, False], [False, False, False, False]])
+    assert "unknown where occupancy <= occupied_thresh=0.65" in fp.source
+
+
+def test_ros_yaml_unknown_negate1(tmp_path):
+    fp = io.read_floorplan(ros_map(tmp_path, negate=1))
+    # p = v / 255: 50 -> 0.19608 unknown; 205, 254, 255 occupied; 0, 49 free.
+    np.testing.assert_array_equal(fp.unknown, [[False, False, False, False], [False, True, False, False]])
+
+
+def test_ros_yaml_unknown_off(tmp_path):
+    assert io.read_floorplan(ros_map(tmp_path), unknown=None).unknown is None
+
+
+def _scan_png(tmp_path, grey=205, name="scan.png"):
+    img = np.full((40, 50), grey, np.uint8)
+    img[5:35, 5:45] = 0
+    img[6:34, 6:44] = 254
+    path = tmp_path / name
+    write_test_raster(path, img, driver="PNG")
+    return path, img
+
+
+@pytest.mark.parametrize("grey", [205, 127, 128])
+def test_png_auto_detects_the_unknown_grey(tmp_path, grey):
+    path, img = _scan_png(tmp_path, grey)
+    fp = io.read_floorplan(path)
+    np.testing.assert_array_equal(fp.unknown, img == grey)
+    assert "(auto)" in fp.source
+    assert not (fp.unknown & fp.free).any()
+
+
+def test_png_explicit_unknown_value_and_off(tmp_path):
+    path, img = _scan_png(tmp_path, 90)
+    assert io.read_floorplan(path).unknown is None  # 90 is not a grey the auto rule looks for
+    np.testing.assert_array_equal(io.read_floorplan(path, unknown=90).unknown, img == 90)
+    assert io.read_floorplan(_scan_png(tmp_path, 205, "b.png")[0], unknown=None).unknown is None
+
+
+def test_png_without_unknown_grey(tmp_path):
+    img = np.zeros((30, 30), np.uint8)
+    img[3:27, 3:27] = 255
+    img[10, 3:27] = 200
+    write_test_raster(tmp_path / "p.png", img, driver="PNG")
+    assert io.read_floorplan(tmp_path / "p.png").unknown is None
+
+
+def test_unknown_option_is_checked(tmp_path):
+    path, _ = _scan_png(tmp_path)
+    with pytest.raises(ArgumentError, match="unknown must be 'auto', None or the grey value"):
+        io.read_floorplan(path, unknown="grey")
+    with pytest.raises(ArgumentError, match="unknown must be"):
+        io.read_floorplan(path, unknown=True)
+
+
+def test_floorplan_unknown_must_fit_and_not_overlap_free():
+    free = np.zeros((3, 3), bool)
+    free[1, 1] = True
+    t = io.floorplan_from_array(free).transform
+    with pytest.raises(FloorplanError, match="overlaps Floorplan.free"):
+        io.Floorplan(free, t, None, "x", free.copy())
+    with pytest.raises(FloorplanError, match="bool array of the plan's shape"):
+        io.Floorplan(free, t, None, "x", np.zeros((2, 3), bool))
+
+
+# ---------------------------------------------------------------------------
+# rays and fragments
+# ---------------------------------------------------------------------------
+
+
+def ray_scan():
+    """A 30 x 40 room in unknown space, with rays out of it and an isolated fragment."""
+    free = np.zeros((60, 90), bool)
+    blocked_wall = np.zeros_like(free)
+    free[10:40, 10:50] = True
+    blocked_wall[9:41, 9:51] = True
+    blocked_wall[10:40, 10:50] = False
+    # three one-pixel rays through gaps in the right wall into unknown space
+    for r in (15, 25, 35):
+        free[r, 50:80] = True
+        blocked_wall[r, 50] = False
+    free[50:53, 60:66] = True  # an isolated fragment, 18 px
+    unknown = ~free & ~blocked_wall
+    return free, unknown
+
+
+def test_ray_fragment_unassigned_rays_merged():
+    free, unknown = ray_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert "scan" in r.notes
+    assert r.count == 1  # the rays join the room they come from
+    assert (r.labels[free][:, ] > 0).sum() == free.sum() - 18
+    assert (r.labels[50:53, 60:66] == 0).all()
+    assert (r.labels[15, 50:80] == r.labels[20, 20]).all()
+    assert r.unassigned == 18
+    assert r.walkable.sum() + r.unassigned == free.sum()
+
+
+def test_fragment_kept_without_unknown_neighbours():
+    free, unknown = ray_scan()
+    unknown[48:55, 58:68] = False  # the fragment is walled in: a tiny room, not a ray
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.unassigned == 0 and r.labels[51, 62] > 0
+
+
+def test_scan_false_segments_as_a_drawing():
+    free, unknown = ray_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05, scan=False)
+    assert r.notes == "" and r.unassigned == 0 and (r.labels[free] > 0).all()
+
+
+def test_unknown_mask_checked():
+    free, _ = ray_scan()
+    with pytest.raises(ArgumentError, match="unknown must be a bool mask of the plan's shape"):
+        segment_rooms(free, unknown=np.zeros((3, 3), bool))
+
+
+# ---------------------------------------------------------------------------
+# turned plans
+# ---------------------------------------------------------------------------
+
+
+def turned_two_rooms(angle):
+    """Two 3 m rooms joined by a 1 m door, drawn upright and turned by ``angle`` degrees."""
+    up = np.zeros((120, 200), bool)
+    up[30:90, 30:95] = True
+    up[30:90, 100:165] = True
+    up[50:70, 95:100] = True
+    return _scans.turn(up, -angle), up
+
+
+@pytest.mark.parametrize("angle", [12.0, 20.0, -25.0])
+def test_dominant_angle_and_turn_back(angle):
+    free, up = turned_two_rooms(angle)
+    first, _ = _scans.dominant_angle(free)
+    a, agreement = _scans.wall_angle(free)
+    assert abs(a - angle) < 1.0 and agreement > 0.2
+    assert abs(a - angle) <= abs(first - angle)
+    assert abs(_scans.dominant_angle(_scans.turn(free, a))[0]) < 1.5
+
+
+def test_turned_scan_two_rooms_one_door():
+    free, _ = turned_two_rooms(20.0)
+    unknown = ~ndimage.binary_dilation(free, EIGHT, iterations=2)
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert "segmented upright" in r.notes
+    assert r.count == 2 and r.doors.count == 1
+    assert (r.labels[free] > 0).all() and (r.labels[~free] == 0).all()
+    # the door is the 1 m (20 px) opening
+    assert 15 <= r.doors.length_pixels()[0] <= 25
+    assert r.area.sum() == free.sum()
+
+
+def test_sample_back_of_an_untouched_plan_is_the_identity():
+    free, _ = turned_two_rooms(0.0)
+    labels = ndimage.label(free)[0].astype(np.int32)
+    np.testing.assert_array_equal(_scans.sample_back(labels, free, 0.0), labels)
+
+
+# ---------------------------------------------------------------------------
+# invariants: islands, partition, areas
+# ---------------------------------------------------------------------------
+
+
+def check_scan_invariants(r, free):
+    labels = r.labels
+    assert labels.shape == free.shape
+    assert (labels[~free] == 0).all()  # no furniture on a scan by default: rooms are on free pixels
+    np.testing.assert_array_equal(np.bincount(labels.ravel(), minlength=r.count + 1)[1:], r.area)
+    assert (r.area > 0).all()
+    assert r.walkable.sum() + r.unassigned == free.sum()
+    assert (labels[r.rep[:, 0], r.rep[:, 1]] == np.arange(1, r.count + 1)).all()
+    h = ndimage.distance_transform_cdt(free, metric="chessboard")
+    assert (ndimage.maximum(h, labels, np.arange(1, r.count + 1)) == r.max_height).all()
+    assert _scans.islands(r, free) == 0
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), angle=st.sampled_from([0.0, 3.0, 17.0, -31.0]),
+       clutter=st.floats(0.0, 0.4))
+def test_scan_invariants_on_generated_plans(seed, angle, clutter):
+    plan = synthetic.office_floor((220, 300), seed=seed, furniture=clutter, noise=clutter / 4)
+    free = _scans.turn(plan.free, angle) if angle else plan.free
+    unknown = ~ndimage.binary_dilation(free, EIGHT, iterations=3)
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    check_scan_invariants(r, free)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 10_000), furniture=st.floats(0.0, 0.5))
+def test_no_island_on_generated_drawings(seed, furniture):
+    plan = synthetic.office_floor((200, 260), seed=seed, furniture=furniture)
+    r = segment_rooms(plan.free, pixel_size=0.05)
+    assert _scans.islands(r, plan.free) == 0
+
+
+def test_islands_counts_a_missing_door():
+    free = np.zeros((9, 19), bool)
+    free[1:8, 1:9] = free[1:8, 10:18] = True
+    free[3:6, 9] = True
+    r = segment_rooms(free)
+    assert _scans.islands(r, free) == 0
+    from dataclasses import replace
+    no_doors = replace(r, doors=replace(r.doors, room_a=r.doors.room_a[:0], room_b=r.doors.room_b[:0]))
+    assert _scans.islands(no_doors, free) == 1
+
+
+def test_rooms_job_on_a_scan_reports_the_kind(tmp_path):
+    free, unknown = ray_scan()
+    img = np.where(free, 254, np.where(unknown, 205, 0)).astype(np.uint8)
+    write_test_raster(tmp_path / "s.png", img, driver="PNG")
+    plan = io.read_floorplan(tmp_path / "s.png", pixel_size=0.05)
+    messages = []
+    res = rooms_job(plan, progress=lambda f, m: messages.append(m))
+    assert any("the plan is a scan" in m for m in messages)
+    assert any("ray fragments left unassigned" in m for m in messages)
+    area = res.layers["rooms"].area.sum()
+    assert area + res.rooms.unassigned * 0.05 ** 2 == pytest.approx(plan.free_area)
+
+
+@pytest.mark.skipif(not ROSE2.is_dir(), reason=f"shared data {ROSE2} is absent")
+def test_no_island_on_the_shared_scans():
+    for path in sorted(ROSE2.glob("*_map[0-9]*.png"))[::4] + sorted((ROSE2 / "wild").glob("*.yaml"))[:4]:
+        if path.name.endswith("_gt_colored.png"):
+            continue
+        fp = io.read_floorplan(path)
+        r = segment_rooms(fp.free, unknown=fp.unknown, pixel_size=0.05)
+        assert _scans.islands(r, fp.free) == 0, path.name
