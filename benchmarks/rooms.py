@@ -12,7 +12,12 @@ Prints ratios measured in this run (targets from the foundation issue):
 2. end to end, ``indoortopo rooms PLAN.tif -o OUT.gpkg`` as a process within
    4x a process that only reads the raster and runs one cdt;
 3. the 16 unfurnished ipa maps (../shared/data/rooms/ipa, skipped when
-   absent): all of them in under 1 s of compute.
+   absent): all of them in under 1 s of compute;
+4. a cluttered robot scan of about 16 Mpx (a rose2-dev map tiled 5 x 4, with
+   its unknown space; ../shared/data/rooms/rose2-dev): the rooms job (as a
+   scan: turned upright, ray fragments) within 2 x one cdt of the same plan;
+5. every ipa plan (unfurnished and furnished) and the 29 rose2-dev maps
+   through the rooms job: under 3 s of compute in all.
 
 Usage: python benchmarks/rooms.py [--size 4000] [--repeat 15]
 """
@@ -41,6 +46,7 @@ from indoortopo.tree import component_tree  # noqa: E402
 from indoortopo.vector import room_layers  # noqa: E402
 
 IPA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"
+ROSE2 = ROOT.parent / "shared" / "data" / "rooms" / "rose2-dev"
 PIXEL_SIZE = 0.05  # of the synthetic plan and of the ipa maps
 
 
@@ -132,6 +138,29 @@ def ipa_maps(repeat):
     return len(plans), sum(f.size for f in plans), total
 
 
+def scan_job(plan):
+    """The rooms job on a scan (a Floorplan with its unknown mask), vectorising apart."""
+    return rooms_job(plan).rooms
+
+
+def tiled_scan(reps=(5, 4)):
+    """A rose2-dev map tiled ``reps`` times, as one Floorplan of 0.05 m pixels with its unknown space."""
+    fp = io.read_floorplan(ROSE2 / "ubremen_map13.png")
+    free = np.tile(fp.free, reps)
+    unknown = np.tile(fp.unknown, reps)
+    base = io.floorplan_from_array(free, pixel_size=PIXEL_SIZE)
+    return io.Floorplan(base.free, base.transform, None, "tiled scan", unknown)
+
+
+def all_maps(repeat):
+    plans = [io.read_floorplan(p) for p in sorted(IPA.glob("*.png")) if not p.stem.endswith("_gt_segmentation")]
+    plans += [io.read_floorplan(p) for p in sorted(ROSE2.glob("*_map*.png")) if not p.stem.endswith("_gt_colored")]
+    plans = [io.Floorplan(p.free, io.floorplan_from_array(p.free, pixel_size=PIXEL_SIZE).transform, None, p.source,
+                          p.unknown) for p in plans]
+    total, _ = best(lambda: [scan_job(p) for p in plans], repeat)
+    return len(plans), sum(p.free.size for p in plans), total
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", type=int, default=4000)
@@ -184,6 +213,25 @@ def main():
               f"(target < 1 s)")
     else:
         print(f"ipa maps: skipped ({IPA} not found)")
+    if ROSE2.is_dir():
+        scan = tiled_scan()
+        scan_job(io.Floorplan(scan.free[:600, :900].copy(), scan.transform, None, "warm",
+                              scan.unknown[:600, :900].copy()))  # warm the scan kernels
+        reps = max(3, args.repeat // 3)
+        pairs = [(best(lambda: cdt(scan.free), 1)[0], best(lambda: scan_job(scan), 1)) for _ in range(reps)]
+        t_cdt = min(c for c, _ in pairs)
+        t_scan = min(j for _, (j, _) in pairs)
+        r = pairs[-1][1][1]
+        res.update(scan_mpx=scan.free.size / 1e6, scan_cdt_s=t_cdt, scan_job_s=t_scan, scan_over_cdt=t_scan / t_cdt)
+        print(f"scan {scan.shape[0]} x {scan.shape[1]} (ubremen_map13 tiled 5 x 4): {r.count} rooms, "
+              f"{r.doors.count} doors; cdt {t_cdt:.3f} s, rooms job {t_scan:.3f} s = {t_scan / t_cdt:.2f} x cdt "
+              f"(target <= 2)   [{r.notes}]")
+        count, pixels, total = all_maps(max(1, args.repeat // 5))
+        res.update(all_maps=count, all_maps_s=total)
+        print(f"all maps: {count} ipa and rose2-dev plans, {pixels / 1e6:.1f} Mpx, rooms job {total:.3f} s in all "
+              f"(target < 3 s)")
+    else:
+        print(f"scans: skipped ({ROSE2} not found)")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2))
 

@@ -105,16 +105,53 @@ def dominant_angle(free):
     return angle, math.hypot(acc[0], acc[1]) / acc[2]
 
 
-def wall_angle(free, rounds=2):
-    """:func:`dominant_angle`, refined: the 3 x 3 gradient of a pixel staircase leans to the axes, so the
-    plan is turned by the estimate and the rest measured again (``rounds`` estimates in all)."""
+def wall_angle(free, span=6.0, step=0.25):
+    """:func:`dominant_angle`, refined by projection profiles: (angle, agreement).
+
+    The 3 x 3 gradient of a pixel staircase leans towards the axes, by a few
+    degrees at 10-20 degrees of skew.  So the wall pixels (blocked pixels
+    beside a free one) are projected on the turned axes for every angle
+    within ``span`` degrees of the estimate (a degree apart, then ``step``
+    apart around the best), and the angle
+    whose row and column histograms are the most peaked (the largest sum of
+    squared counts: walls along the axes pile up in few rows and columns)
+    wins.
+    """
     angle, agreement = dominant_angle(free)
-    for _ in range(rounds - 1):
-        if abs(angle) < 0.5:
-            break
-        rest, agreement = dominant_angle(turn(free, angle))
-        angle += rest
-    return angle, agreement
+    f = np.ascontiguousarray(free, dtype=bool)
+    edge = ~f & (ndimage_free_neighbour(f))
+    rr, cc = np.nonzero(edge)
+    if rr.size < 16:
+        return angle, agreement
+    if rr.size > 100_000:  # plenty for a histogram; keep it fast on large plans
+        pick = np.linspace(0, rr.size - 1, 100_000).astype(np.int64)
+        rr, cc = rr[pick], cc[pick]
+    y = rr - (f.shape[0] - 1) / 2.0
+    x = cc - (f.shape[1] - 1) / 2.0
+    def peaked(a):
+        t = math.radians(a)
+        u = np.rint(math.cos(t) * x + math.sin(t) * y).astype(np.int64)
+        v = np.rint(-math.sin(t) * x + math.cos(t) * y).astype(np.int64)
+        return float((np.bincount(u - u.min()).astype(np.float64) ** 2).sum()
+                     + (np.bincount(v - v.min()).astype(np.float64) ** 2).sum())
+
+    # one degree apart over the span, then ``step`` apart within a degree of the best
+    coarse = angle + np.arange(-span, span + 0.5, 1.0)
+    best = float(coarse[int(np.argmax([peaked(a) for a in coarse]))])
+    fine = best + np.arange(-1.0, 1.0 + step / 2, step)
+    best = float(fine[int(np.argmax([peaked(a) for a in fine]))])
+    best = (best + 45.0) % 90.0 - 45.0
+    return best, agreement
+
+
+def ndimage_free_neighbour(free):
+    """Pixels with a free 4-neighbour."""
+    out = np.zeros_like(free)
+    out[1:] |= free[:-1]
+    out[:-1] |= free[1:]
+    out[:, 1:] |= free[:, :-1]
+    out[:, :-1] |= free[:, 1:]
+    return out
 
 
 def _frame(shape, angle):

@@ -34,7 +34,26 @@ def _reading_options(p):
                    help="swap walkable and blocked (for plans drawn white on black)")
     g.add_argument("--pixel-size", type=float, metavar="METRES",
                    help="metres per pixel, for plans without georeferencing (otherwise pixel units)")
+    g.add_argument("--unknown", default="auto", metavar="GREY|auto|none",
+                   help="grey value of unknown (unobserved) space in a robot's scan; 'auto' (default) "
+                        "takes 205 or 127/128 when they cover 1%% of an 8-bit image, 'none' reads no "
+                        "unknown space; a ROS YAML uses its thresholds")
     g.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
+
+
+def _unknown_arg(value):
+    """The --unknown value as read_floorplan's unknown= (ArgumentError naming the flag)."""
+    if value in (None, "auto"):
+        return "auto"
+    if str(value).lower() == "none":
+        return None
+    try:
+        grey = int(value)
+    except ValueError:
+        raise ArgumentError(f"--unknown must be a grey value (0-65535), 'auto' or 'none', got {value!r}") from None
+    if not 0 <= grey <= 65535:
+        raise ArgumentError(f"--unknown must be a grey value in 0-65535, got {grey}")
+    return grey
 
 
 def _parser():
@@ -75,6 +94,11 @@ def _parser():
                         "(tables, shelves, also against a wall) that touch only that room join it, so "
                         "room polygons have no holes for them (default: as --openings; "
                         "--no-furniture keeps rooms to the walkable pixels)")
+    r.add_argument("--scan", action=argparse.BooleanOptionalAction, default=None,
+                   help="segment the plan as a robot's scan: turned upright when its walls are off the "
+                        "axes, clutter-tolerant merging, ray fragments left unassigned, no furniture "
+                        "(default: on when the plan has unknown space, see --unknown; --no-scan "
+                        "segments it as a drawing)")
     _reading_options(r)
 
     y = sub.add_parser(
@@ -141,7 +165,8 @@ class _Reporter:
 def _read(args):
     from .io import read_floorplan
     return read_floorplan(args.plan, band=args.band, free_threshold=args.free_threshold,
-                          invert=args.invert, pixel_size=args.pixel_size)
+                          invert=args.invert, pixel_size=args.pixel_size,
+                          unknown=_unknown_arg(getattr(args, "unknown", "auto")))
 
 
 def _rooms(args, progress):
@@ -159,7 +184,7 @@ def _rooms(args, progress):
     progress(0.0, f"reading {args.plan}")
     plan = _read(args)
     result = rooms_job(plan, method=args.method, openings=args.openings, furniture=args.furniture,
-                       progress=progress)
+                       scan=getattr(args, "scan", None), progress=progress)
     written = io.write_layers(args.output, result.layers)
     t, crs = plan.transform, plan.crs
     if "labels" in rasters:

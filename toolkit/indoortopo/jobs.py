@@ -152,7 +152,7 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=None):
+def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None, progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -171,7 +171,12 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
         Draw each room over the furniture in it and against its walls (the
         room polygons then cover it, so their areas add up to the free area
         plus that furniture); needs a plan in metres.  Default: as
-        ``openings``.
+        ``openings``, except on a scan.
+    scan : bool, optional
+        Segment the plan as a robot's scan (see
+        :func:`indoortopo.rooms.segment_rooms`): default on when the plan
+        has unknown space (``Floorplan.unknown``, read from a ROS YAML or the
+        grey of unknown space); ``False`` segments it as a drawing.
     progress : callable, optional
         ``progress(fraction, message)``; return ``False`` to cancel.
 
@@ -192,7 +197,9 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     """
     _check_plan(plan)
     metric = "pixel_size" in _method_options(method)  # the method can use the scale
-    scan = plan.unknown is not None and bool(plan.unknown.any())
+    if scan is None:
+        scan = plan.unknown is not None and bool(plan.unknown.any())
+    scan = bool(scan)
     openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None, scan)
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
@@ -214,10 +221,10 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, progress=N
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if metric else {}
     if scan:
-        prog(0.6, f"the plan is a scan ({np.count_nonzero(plan.unknown) / plan.unknown.size:.0%} unknown space): "
-                  "segmenting it as one")
+        share = 0.0 if plan.unknown is None else np.count_nonzero(plan.unknown) / plan.unknown.size
+        prog(0.6, f"the plan is a scan ({share:.0%} unknown space): segmenting it as one")
     rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture,
-                          unknown=plan.unknown, **options)
+                          unknown=plan.unknown, scan=scan, **options)
     if rooms.notes:
         prog(0.8, rooms.notes)
     extra = f", {rooms.unassigned} free px unassigned" if rooms.unassigned else ""

@@ -23,6 +23,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
     METHOD = "METHOD"
     OPENINGS = "OPENINGS"
     FURNITURE = "FURNITURE"
+    SCAN = "SCAN"
     ROOM_COUNT = "ROOM_COUNT"
     DOOR_COUNT = "DOOR_COUNT"
 
@@ -45,8 +46,16 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         "direction (tables, shelves, also against a wall; at most 2 m along rows, columns and "
         "diagonals and 3 m across) and touch only one room join that room, so its polygon "
         "has no holes or bites for them. Its area then counts them. On by default; applies "
-        "like the openings. Turn it off to keep rooms to the walkable pixels.</p>"
+        "like the openings (not on a scan). Turn it off to keep rooms to the walkable pixels.</p>"
+        "<p><b>Map kind</b>: <i>auto</i> (default) segments a plan with unknown space (a ROS "
+        "map's YAML thresholds, or the grey 205 / 127-128 of an occupancy grid image) as a "
+        "robot's scan: turned upright when its walls are off the axes, clutter-tolerant merging, "
+        "ray fragments into unknown space left out of the rooms; <i>drawing</i> segments it as a "
+        "drawn plan; <i>scan</i> forces the scan rules.</p>"
     )
+
+    #: Map kinds offered (rooms_job scan=): auto, scan, drawing.
+    KINDS = (("auto", None), ("scan", True), ("drawing", False))
 
     #: Room methods offered (indoortopo.rooms.METHODS), the default first.
     METHODS = ("merge", "paper")
@@ -62,6 +71,9 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         self.addParameter(QgsProcessingParameterBoolean(
             self.FURNITURE, "Draw rooms over their furniture (merge method, plan in metres)",
             defaultValue=True))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.SCAN, "Map kind (auto: a plan with unknown space is a robot's scan)",
+            options=[k for k, _ in self.KINDS], defaultValue=0))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -80,7 +92,9 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         # checked = where it applies (merge method, plan in metres), as the toolkit's default
         openings = None if self.parameterAsBoolean(parameters, self.OPENINGS, context) else False
         furniture = None if self.parameterAsBoolean(parameters, self.FURNITURE, context) else False
-        result = rooms_job(plan, method=method, openings=openings, furniture=furniture, progress=progress)
+        scan = self.KINDS[self.parameterAsEnum(parameters, self.SCAN, context)][1]
+        result = rooms_job(plan, method=method, openings=openings, furniture=furniture, scan=scan,
+                           progress=progress)
         result.layers  # noqa: B018 - vectorise inside the job's progress/cancel window
         return result
 
