@@ -324,3 +324,27 @@ def test_rooms_with_openings_checked_apply_where_they_can(plugin, tmp_path):
     Image.fromarray(tio.read_floorplan(tif).free.astype(np.uint8) * 255).save(png)
     pixels = processing.run("indoortopo:rooms", dict(base, INPUT=str(png)))
     assert pixels["ROOM_COUNT"] == rooms_job(tio.read_floorplan(png)).rooms.count < 5
+
+
+def test_rooms_map_kind_scan_and_drawing(plugin, tmp_path):
+    """A scan (unknown grey 205) leaves its ray fragment unassigned; Map kind = drawing does not."""
+    from conftest import _transform
+    from indoortopo import io as tio
+    from indoortopo.jobs import rooms_job
+
+    img = np.full((60, 90), 205, np.uint8)
+    img[9:41, 9:51] = 0
+    img[10:40, 10:50] = 254
+    img[50:53, 60:66] = 254  # an isolated ray fragment in unknown space
+    tif = tmp_path / "scan.tif"
+    tio.write_raster(tif, img, transform=_transform(0.05), crs=CRS)
+    params = {"INPUT": str(tif), "ROOMS": "TEMPORARY_OUTPUT", "DOORS": "TEMPORARY_OUTPUT",
+              "ADJACENCY": "TEMPORARY_OUTPUT"}
+    scan = processing.run("indoortopo:rooms", params)
+    drawing = processing.run("indoortopo:rooms", dict(params, SCAN=2))
+    direct = rooms_job(tio.read_floorplan(tif))
+    assert direct.rooms.unassigned == 18
+    assert scan["ROOM_COUNT"] == direct.rooms.count == 1
+    assert drawing["ROOM_COUNT"] == 2
+    area = sum(f.geometry().area() for f in scan["ROOMS"].getFeatures())
+    assert area == pytest.approx(direct.plan.free_area - 18 * 0.05 ** 2, rel=1e-9)

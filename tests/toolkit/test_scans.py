@@ -256,3 +256,43 @@ def test_no_island_on_the_shared_scans():
         fp = io.read_floorplan(path)
         r = segment_rooms(fp.free, unknown=fp.unknown, pixel_size=0.05)
         assert _scans.islands(r, fp.free) == 0, path.name
+
+
+# ---------------------------------------------------------------------------
+# command line
+# ---------------------------------------------------------------------------
+
+
+def _scan_file(tmp_path):
+    free, unknown = ray_scan()
+    img = np.where(free, 254, np.where(unknown, 205, 0)).astype(np.uint8)
+    path = tmp_path / "scan.png"
+    write_test_raster(path, img, driver="PNG")
+    return path, free
+
+
+def test_cli_scan_and_no_scan(tmp_path, capsys):
+    from indoortopo import cli
+
+    path, free = _scan_file(tmp_path)
+    assert cli.main(["rooms", str(path), "--pixel-size", "0.05", "-o", str(tmp_path / "a.gpkg"),
+                     "--labels", str(tmp_path / "a.tif")]) == 0
+    assert "the plan is a scan" in capsys.readouterr().err
+    assert cli.main(["rooms", str(path), "--pixel-size", "0.05", "-o", str(tmp_path / "b.gpkg"),
+                     "--labels", str(tmp_path / "b.tif"), "--no-scan"]) == 0
+    assert "the plan is a scan" not in capsys.readouterr().err
+    import rasterio
+    with rasterio.open(tmp_path / "a.tif") as a, rasterio.open(tmp_path / "b.tif") as b:
+        la, lb = a.read(1), b.read(1)
+    assert (la[free] == 0).sum() == 18 and (lb[free] > 0).all()  # the fragment: unassigned on a scan only
+    assert cli.main(["rooms", str(path), "--pixel-size", "0.05", "-o", str(tmp_path / "c.gpkg"),
+                     "--unknown", "none", "-q"]) == 0  # no unknown space read: a drawing
+
+
+def test_cli_bad_unknown_exits_2(tmp_path, capsys):
+    from indoortopo import cli
+
+    path, _ = _scan_file(tmp_path)
+    assert cli.main(["rooms", str(path), "-o", str(tmp_path / "x.gpkg"), "--unknown", "grey", "-q"]) == 2
+    assert "--unknown must be a grey value" in capsys.readouterr().err
+    assert not (tmp_path / "x.gpkg").exists()

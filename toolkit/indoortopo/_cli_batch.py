@@ -111,6 +111,10 @@ def add_parser(subparsers, reading_options):
 def run(args, progress):
     from . import batch
 
+    if getattr(args, "unknown", "auto") != "auto":
+        from .errors import ArgumentError
+        raise ArgumentError("--unknown does not apply to batch: each plan's unknown grey is detected "
+                            "(auto); remove --unknown")
     defaults = {}
     for key in ("pixel_size", "band", "free_threshold", "method"):
         value = getattr(args, key, None)

@@ -56,8 +56,9 @@ MIN_AGREEMENT = 0.15
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
 PERSISTENCE = 2
 CONTACT = 0.2
-#: Free components of at most this area (m2) that touch unknown space are ray fragments, not rooms.
-FRAGMENT_M2 = 0.5
+#: Free components of at most this area (m2, the blocked specks' size of the merge method) that touch
+#: unknown space are ray fragments, not rooms.
+FRAGMENT_M2 = 0.25
 
 
 @_pjit
@@ -102,7 +103,7 @@ def dominant_angle(free):
     if acc[2] <= 0:
         return 0.0, 0.0
     angle = math.degrees(math.atan2(acc[1], acc[0]) / 4.0)
-    return angle, math.hypot(acc[0], acc[1]) / acc[2]
+    return angle, float(math.hypot(acc[0], acc[1]) / acc[2])
 
 
 def wall_angle(free, span=6.0, step=0.25):

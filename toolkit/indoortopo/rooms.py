@@ -174,7 +174,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         turned upright when its walls are off the image axes, the merge
         method's ``persistence`` at 2 layers and ``contact`` at 0.2 unless
         given (clutter leaves ragged borders), and free components of at most
-        0.5 m2 that touch unknown space left unassigned (ray fragments; they
+        0.25 m2 that touch unknown space left unassigned (ray fragments; they
         count in ``Rooms.unassigned``).  Doors are found on the plan itself.
         Default: on when ``unknown`` has a pixel.  ``scan=False`` segments a
         scan as a drawing.
