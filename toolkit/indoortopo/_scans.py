@@ -26,8 +26,8 @@ So on a scan the room step (:func:`segment_scan`)
    (two pieces whose shared border is at least that share of the smaller
    one's perimeter are one room), unless the caller sets them;
 3. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
-   that touch unknown space, and gives every other room of at most that
-   area to the neighbour it shares the longest border with (pieces cut off
+   that touch unknown space, and gives every room of at most
+   :data:`ABSORB_M2` to the neighbour it shares the longest border with (pieces cut off
    by clutter or by the turned grid).  The fragments are left unlabelled and counted in
    ``Rooms.unassigned``.  Rays that hang off a room are merged into the room
    they come from by the merge rules (a ray is a pocket of height 1 next to
@@ -59,6 +59,8 @@ CONTACT = 0.2
 #: Free components of at most this area (m2, the blocked specks' size of the merge method) that touch
 #: unknown space are ray fragments, not rooms.
 FRAGMENT_M2 = 0.25
+#: Rooms of at most this area (m2) that touch another room join it (pieces cut off by clutter or the turned grid).
+ABSORB_M2 = 0.5
 
 
 @_pjit
@@ -363,7 +365,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
             frag = ray_fragments(free, unknown, limit)
             dropped = int(np.count_nonzero(frag))
             labels[frag] = 0
-        absorb_small(labels, limit)
+        absorb_small(labels, int(ABSORB_M2 / pixel_size ** 2))
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n by first pixel, keeping the turned plan's kernels of each room
     present = np.bincount(labels.ravel(), minlength=r2.count + 1)[1:] > 0
