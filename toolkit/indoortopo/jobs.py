@@ -11,6 +11,8 @@ which may return ``False`` to cancel (raising
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numpy as np
+
 from . import _compile, vector
 from ._validate import Progress
 from .errors import ArgumentError
@@ -152,7 +154,8 @@ def pyramid_job(plan, *, tau=None, progress=None):
     return PyramidResult(plan=plan, pyramid=pyr, components=comps)
 
 
-def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=None, progress=None):
+def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None, pyramid=None,
+              progress=None):
     """Rooms, doors and the room graph of a plan.
 
     Parameters
@@ -171,7 +174,12 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=No
         Draw each room over the furniture in it and against its walls (the
         room polygons then cover it, so their areas add up to the free area
         plus that furniture); needs a plan in metres.  Default: as
-        ``openings``.
+        ``openings``, except on a scan.
+    scan : bool, optional
+        Segment the plan as a robot's scan (see
+        :func:`indoortopo.rooms.segment_rooms`): default on when the plan
+        has unknown space (``Floorplan.unknown``, read from a ROS YAML or the
+        grey of unknown space); ``False`` segments it as a drawing.
     pyramid : Pyramid, optional
         The plan's contraction pyramid, if already built (the routing jobs
         pass theirs, so that they get these same rooms without a second one).
@@ -195,7 +203,10 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=No
     """
     _check_plan(plan)
     metric = "pixel_size" in _method_options(method)  # the method can use the scale
-    openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None)
+    if scan is None:
+        scan = plan.unknown is not None and bool(plan.unknown.any())
+    scan = bool(scan)
+    openings, furniture = _default_steps(openings, furniture, metric and plan.metres_per_pixel is not None, scan)
     what = "openings" if openings else "furniture" if furniture else None
     if what and plan.metres_per_pixel is None:
         raise ArgumentError(
@@ -210,7 +221,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=No
     if pyramid is not None and (not isinstance(pyramid, Pyramid) or pyramid.shape != plan.shape):
         raise ArgumentError("pyramid must be the Pyramid of this plan (same shape)")
     pyr = contraction_pyramid(plan.free) if pyramid is None else pyramid
-    if openings:  # the rooms come from the cut plan's tree; the plan's own is built on demand
+    if openings or scan:  # the rooms come from the cut (or turned) plan's tree; the plan's own on demand
         tree = None
     else:
         prog(0.2, "building the component tree")
@@ -218,6 +229,13 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, pyramid=No
     prog(0.6, "segmenting rooms and doors")
     # the merge method fills furniture-sized specks when it knows the scale
     options = {"pixel_size": plan.metres_per_pixel} if metric else {}
-    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture, **options)
-    prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors")
+    if scan:
+        share = 0.0 if plan.unknown is None else np.count_nonzero(plan.unknown) / plan.unknown.size
+        prog(0.6, f"the plan is a scan ({share:.0%} unknown space): segmenting it as one")
+    rooms = segment_rooms(pyr, tree=tree, method=method, openings=openings, furniture=furniture,
+                          unknown=plan.unknown, scan=scan, **options)
+    if rooms.notes:
+        prog(0.8, rooms.notes)
+    extra = f", {rooms.unassigned} free px unassigned" if rooms.unassigned else ""
+    prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors{extra}")
     return RoomsResult(plan=plan, pyramid=pyr, rooms=rooms, _tree=tree, _progress=prog)
