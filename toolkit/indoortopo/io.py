@@ -717,10 +717,10 @@ def read_floorplan(path, *, band=None, free_threshold=None, invert=False, pixel_
     >>> fp = read_floorplan("scan.png", pixel_size=0.05)  # doctest: +SKIP
     """
     return _read_floorplan(path, band=band, free_threshold=free_threshold, invert=invert,
-                           pixel_size=pixel_size, geographic_ok=False)
+                           pixel_size=pixel_size, unknown=unknown, geographic_ok=False)
 
 
-def _read_floorplan(path, *, band, free_threshold, invert, pixel_size, geographic_ok):
+def _read_floorplan(path, *, band, free_threshold, invert, pixel_size, unknown="auto", geographic_ok):
     """:func:`read_floorplan`; ``geographic_ok=True`` keeps a plan in a geographic CRS.
 
     (A building reprojects such a floor onto its first floor's grid.)
