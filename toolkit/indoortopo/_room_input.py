@@ -108,7 +108,7 @@ def rooms_from_labels(pyramid, labels, *, method="labels"):
         parts[4].append(q.astype(np.int64))
     a, b, lvl, p, q = (np.concatenate(v) for v in parts)
     lut = np.arange(n + 1, dtype=np.int32)
-    doors = _doors(SimpleNamespace(_pairs=(a, b, lvl, p, q, w)), lut, n, pyramid._mask)
+    doors = _doors(SimpleNamespace(_pairs=(a, b, lvl, p, q, w)), lut, n, pyramid._mask, pyramid._padded)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(np.zeros(0, np.int64) for _ in range(n)),
                  doors=doors, method=method, walkable=walkable)

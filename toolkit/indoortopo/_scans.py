@@ -393,7 +393,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     max_height = hv[head].astype(np.int32)
     pairs = label_pairs(labels, pyramid._padded)
     ident = np.arange(n + 1, dtype=np.int32)
-    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), ident, n, pyramid._mask)
+    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), ident, n, pyramid._mask, pyramid._padded)
     result = _rooms.Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                           kernel_level=max_height - 1, kernels=kernels, doors=doors, method=method,
                           walkable=area, unassigned=unassigned)
