@@ -33,6 +33,7 @@ import contextlib
 import ctypes
 import errno
 import json
+import logging
 import os
 import re
 import secrets
@@ -140,22 +141,75 @@ def write_error(path, exc):
         f"{_shown(Path(path).name)} is unchanged")
 
 
-def _foreign_write_failure(exc):
+def _foreign_write_failure(exc, path):
     if isinstance(exc, IndoorTopoError):
         return False
     if isinstance(exc, (OSError, sqlite3.Error, UnicodeError)):
         return True
     root = (type(exc).__module__ or "").split(".")[0]
-    return root in ("rasterio", "pyogrio", "fiona", "osgeo")
+    if root in ("rasterio", "pyogrio", "fiona", "osgeo"):
+        return True
+    # fiona 1.8 raises a plain RuntimeError("GDAL Error: ...")
+    return str(exc).startswith("GDAL Error") or disk_full(Path(path).parent, _FAILED_FULL_BYTES)
+
+
+_DRIVER_LOGGERS = ("fiona", "rasterio", "pyogrio")
+
+
+class _Held(logging.Handler):
+    def __init__(self):
+        super().__init__()
+        self.records = []
+
+    def emit(self, record):
+        self.records.append(record)
+
+
+@contextlib.contextmanager
+def _held_driver_logs():
+    """Hold the drivers' log records during a write; pass them on only if it succeeded.
+
+    Also the "Exception ignored in ..." reports (``sys.unraisablehook``) of a
+    driver cleaning up after a failed write (fiona 1.8 on a full disk): the
+    user gets one message naming the file and the cause instead.
+    """
+    import io
+    import sys
+
+    held, saved, unraisable = _Held(), [], []
+    hook, sys.unraisablehook = sys.unraisablehook, unraisable.append
+    printed = io.StringIO()  # Cython prints some of those reports to sys.stderr itself
+    stderr, sys.stderr = sys.stderr, printed
+    for name in _DRIVER_LOGGERS:
+        logger = logging.getLogger(name)
+        saved.append((logger, logger.propagate))
+        logger.addHandler(held)
+        logger.propagate = False
+    ok = False
+    try:
+        yield
+        ok = True
+    finally:
+        sys.unraisablehook, sys.stderr = hook, stderr
+        for logger, propagate in saved:
+            logger.removeHandler(held)
+            logger.propagate = propagate
+        if ok:
+            for record in held.records:
+                logging.getLogger(record.name).handle(record)
+            for report in unraisable:
+                hook(report)
+            stderr.write(printed.getvalue())
 
 
 @contextlib.contextmanager
 def write_errors(path):
     """Turn a failure of the file-writing library into :class:`OutputWriteError`."""
     try:
-        yield
+        with _held_driver_logs():
+            yield
     except Exception as exc:
-        if _foreign_write_failure(exc):
+        if _foreign_write_failure(exc, path):
             raise write_error(path, exc) from exc
         raise
 
