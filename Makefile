@@ -142,11 +142,9 @@ test-qgis: $(DEBIAN_VENV)/.stamp ## QGIS plugin tests (headless QGIS 3.22, Debia
 	  XDG_RUNTIME_DIR="$$runtime" \
 	  scripts/run-pytest.sh $(DEBIAN_VENV)/bin/python --qgis_disable_gui $(PLUGIN_TESTS) $(PYTEST_ARGS)
 
-qgis-screenshot: $(DEBIAN_VENV)/.stamp ## render the sample's rooms with real QGIS to docs/qgis_rooms.png
-	@qgis_config=$$(mktemp -d); runtime=$$(mktemp -d); chmod 700 "$$runtime"; \
-	trap 'rm -rf "$$qgis_config" "$$runtime"' EXIT; \
-	$(DEBIAN_ENV) QT_QPA_PLATFORM=offscreen QGIS_CUSTOM_CONFIG_PATH="$$qgis_config" \
-	  XDG_RUNTIME_DIR="$$runtime" $(DEBIAN_VENV)/bin/python scripts/render_qgis.py docs/qgis_rooms.png
+qgis-screenshot: $(DEBIAN_VENV)/.stamp ## re-take docs/qgis_desktop.png: the QGIS desktop test under Xvfb
+	INDOORTOPO_UPDATE_SCREENSHOT=1 $(MAKE) --no-print-directory test-qgis \
+	  PLUGIN_TESTS=tests/plugin/test_desktop_gui.py
 
 # ------------------------------------------------------------------- cleaning
 

@@ -73,6 +73,16 @@ def _run():
     return result
 
 
+def _widest(area):
+    """What makes ``area`` scroll sideways: its width and its widest widgets."""
+    from qgis.PyQt.QtWidgets import QWidget
+
+    kids = sorted(((w.sizeHint().width(), type(w).__name__, getattr(w, "text", lambda: "")())
+                   for w in area.widget().findChildren(QWidget)), reverse=True)[:3]
+    return {"viewport": area.viewport().width(), "content": area.widget().sizeHint().width(),
+            "widest": [list(k) for k in kids]}
+
+
 def _dialog_scroll_bars():
     """Open every algorithm's dialog at QGIS's default size: is a horizontal scroll bar shown?"""
     import processing
@@ -85,8 +95,8 @@ def _dialog_scroll_bars():
         dlg.resize(688, 523)
         dlg.show()
         QApplication.processEvents()
-        shown[alg.id()] = any(a.horizontalScrollBar().isVisible()
-                              for a in dlg.findChildren(QScrollArea))
+        areas = [a for a in dlg.findChildren(QScrollArea) if a.horizontalScrollBar().isVisible()]
+        shown[alg.id()] = [_widest(a) for a in areas]
         dlg.close()
         dlg.deleteLater()
     QApplication.processEvents()

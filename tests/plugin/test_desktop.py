@@ -11,6 +11,7 @@ import pytest
 from qgis.core import (
     QgsCategorizedSymbolRenderer,
     QgsProcessingFeedback,
+    QgsProcessingParameterDefinition,
     QgsProcessingParameterEnum,
     QgsProject,
     QgsRasterLayer,
@@ -23,11 +24,15 @@ from test_route import _free_pixel, _map
 
 import processing
 
-#: Longest parameter label, and longest option of a choice (they widen the
-#: combo box), that fit the algorithm dialog at its default size (688 x 523)
-#: without a horizontal scroll bar; the help panel explains the rest.
-MAX_LABEL = 50
+#: Longest parameter label (QGIS adds " [optional]" to optional ones), and
+#: longest option of a choice (they widen the combo box), that fit the algorithm
+#: dialog at its default size (688 x 523) without a horizontal scroll bar; the
+#: help panel explains the rest.  Measured in the desktop (test_desktop_gui.py):
+#: the parameter panel is 376 px wide, and "Band (default: automatic - grey, RGB
+#: or RGBA) [optional]" (57 characters) needed 379 px.
+MAX_LABEL = 54
 MAX_OPTION = 50
+OPTIONAL = " [optional]"
 
 
 @pytest.fixture
@@ -164,8 +169,12 @@ def test_parameter_labels_are_short(plugin):
     long_ = []
     for alg in algs:
         for d in alg.parameterDefinitions():
-            if len(d.description()) > MAX_LABEL:
-                long_.append((alg.name(), d.name(), d.description()))
+            if d.flags() & QgsProcessingParameterDefinition.FlagHidden:
+                continue
+            shown = d.description() + (
+                OPTIONAL if d.flags() & QgsProcessingParameterDefinition.FlagOptional else "")
+            if len(shown) > MAX_LABEL:
+                long_.append((alg.name(), d.name(), shown))
             if isinstance(d, QgsProcessingParameterEnum):
                 long_ += [(alg.name(), d.name(), o) for o in d.options() if len(o) > MAX_OPTION]
         assert alg.shortHelpString().strip(), alg.name()

@@ -130,9 +130,9 @@ def test_desktop_window_shows_styled_results_in_map_order(plugin_zip, xvfb, tmp_
     assert result["toolkit_file"].startswith(str(plugins / "indoortopo_qgis" / "ext"))
     assert result["tree"] == EXPECTED_TREE
 
-    # every algorithm's dialog at the default size (688 x 523): labels fit, no sideways scrolling
-    assert len(result["dialogs"]) >= 15
-    assert [alg for alg, scrolls in result["dialogs"].items() if scrolls] == []
+    shot = Path(result["screenshot"])
+    if os.environ.get("INDOORTOPO_UPDATE_SCREENSHOT"):
+        shutil.copyfile(shot, SCREENSHOT)
 
     layers = result["layers"]
     assert layers["Rooms"]["style"] == "rooms" and layers["Rooms"]["renderer"] == "categorizedSymbol"
@@ -146,11 +146,11 @@ def test_desktop_window_shows_styled_results_in_map_order(plugin_zip, xvfb, tmp_
     assert layers["Route segments"]["style"] == "segments"
 
     # the screenshot shows a map: many colours, the route and the doors drawn
-    shot = Path(result["screenshot"])
     px = _pixels(shot)
     assert px.shape[0] >= 600 and px.shape[1] >= 1000
     assert len(np.unique(px.reshape(-1, 3), axis=0)) > 200
     assert _near(px, styles.ROUTE_COLOUR) > 200
     assert _near(px, "#e31a1c") > 50
-    if os.environ.get("INDOORTOPO_UPDATE_SCREENSHOT"):
-        shutil.copyfile(shot, SCREENSHOT)
+    # every algorithm's dialog at the default size (688 x 523): labels fit, no sideways scrolling
+    assert len(result["dialogs"]) >= 15
+    assert {alg: why for alg, why in result["dialogs"].items() if why} == {}

@@ -74,7 +74,7 @@ class AlternativesAlgorithm(RouteInputs):
             self.METHOD, "Method", options=list(self.METHOD_NAMES), defaultValue=0))
         self.addParameter(QgsProcessingParameterEnum(
             self.DISTINCT, "Different by", options=list(self.DISTINCT_NAMES), defaultValue=0))
-        self.addParameter(number(self.TAU, "Component layer tau (default: from the doors)",
+        self.addParameter(number(self.TAU, "Component layer tau (default: from doors)",
                                  number.Integer, None, optional=True, minValue=0))
         self.addParameter(number(self.JACCARD, "Jaccard threshold", number.Double, 0.5,
                                  minValue=0.0, maxValue=1.0))
@@ -87,7 +87,7 @@ class AlternativesAlgorithm(RouteInputs):
         self.addParameter(QgsProcessingParameterBoolean(
             self.CORNER_CUTTING, "Allow corner cutting (diagonals past corners)",
             False))
-        self.addParameter(number(self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 pixels)",
+        self.addParameter(number(self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 px)",
                                  number.Double, None, optional=True, minValue=0.0))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT, "Alternatives", QgsProcessing.TypeVectorLine))

@@ -115,7 +115,7 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
     def initAlgorithm(self, config=None):  # noqa: N802
         self.addParameter(QgsProcessingParameterRasterLayer(self.INPUT, "Floorplan raster"))
         self.addParameter(QgsProcessingParameterBand(
-            self.BAND, "Band (default: automatic - grey, RGB or RGBA)", None, self.INPUT,
+            self.BAND, "Band (default: automatic)", None, self.INPUT,
             optional=True))
         self.addParameter(QgsProcessingParameterNumber(
             self.FREE_THRESHOLD, "Free threshold (grey >= it is walkable)",
@@ -123,7 +123,7 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterBoolean(
             self.INVERT, "Invert (dark = walkable)", False))
         self.addParameter(QgsProcessingParameterNumber(
-            self.PIXEL_SIZE, "Pixel size in map units (ungeoreferenced rasters)",
+            self.PIXEL_SIZE, "Pixel size in map units (no georeference)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
         self.initOutputs()
 

@@ -63,10 +63,10 @@ class BuildingAlgorithm(IndoorTopoBase):
             self.BUILDING, "Building file (YAML or JSON)", optional=True,
             fileFilter="Building files (*.yaml *.yml *.json)"))
         self.addParameter(QgsProcessingParameterMultipleLayers(
-            self.FLOORS, "Floor rasters in level order (or a building file)",
+            self.FLOORS, "Floor rasters, in level order",
             QgsProcessing.TypeRaster, optional=True))
         self.addParameter(QgsProcessingParameterString(
-            self.FLOOR_IDS, "Floor ids, comma-separated (default: layer names)",
+            self.FLOOR_IDS, "Floor ids, comma-separated",
             optional=True))
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.CONNECTORS, "Connector layer (stairs, elevators, ramps)",
@@ -285,13 +285,13 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         self.addParameter(QgsProcessingParameterPoint(self.GOAL, "Goal"))
         self.addParameter(QgsProcessingParameterString(self.GOAL_FLOOR, "Goal floor (id)"))
         self.addParameter(QgsProcessingParameterFeatureSource(
-            self.WAYPOINTS, "Waypoints (points, any CRS), visited in order",
+            self.WAYPOINTS, "Waypoints (points, visited in order)",
             [QgsProcessing.TypeVectorPoint], optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.WAYPOINT_FLOOR_FIELD, "Waypoint floor field (floor id of each waypoint)", "floor",
+            self.WAYPOINT_FLOOR_FIELD, "Waypoint floor field", "floor",
             self.WAYPOINTS, QgsProcessingParameterField.Any, optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.WAYPOINT_ORDER_FIELD, "Waypoint order field (default: feature order)", None,
+            self.WAYPOINT_ORDER_FIELD, "Waypoint order field (default: as listed)", None,
             self.WAYPOINTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterEnum(
             self.WEIGHTING, "Weighting", options=["Height: keep to the middle of rooms",
@@ -311,7 +311,7 @@ class BuildingRouteAlgorithm(BuildingAlgorithm):
         self.addParameter(number(self.MAX_SHARING, "Max sharing of a floor leg with a kept route",
                                  number.Double, 0.8, minValue=0.0, maxValue=1.0))
         self.addParameter(number(self.MAX_COST_RATIO,
-                                 "Max cost ratio to the shortest (empty: no limit)",
+                                 "Max cost ratio (empty: no limit)",
                                  number.Double, None, optional=True, minValue=1.0))
         self.addParameter(number(
             self.MAX_INSTRUCTIONS, "Maximum instructions (walking steps)",
@@ -507,10 +507,10 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
             self.EVENTS, "Events (points, any CRS) to count per room",
             [QgsProcessing.TypeVectorPoint], optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.FLOOR_FIELD, "Floor field of the events (floor id of each event)", "floor",
+            self.FLOOR_FIELD, "Floor field of the events", "floor",
             self.EVENTS, QgsProcessingParameterField.Any, optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.EVENT_WEIGHT, "Event weight field (each event counts this much)", None,
+            self.EVENT_WEIGHT, "Event weight field", None,
             self.EVENTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterString(
             self.FIELD, "Room field to analyse instead (e.g. area)", optional=True))

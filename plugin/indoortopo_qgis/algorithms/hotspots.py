@@ -110,7 +110,7 @@ class StatsAlgorithm(IndoorTopoBase):
             self.EVENTS, "Events (points, any CRS) to count per room",
             [QgsProcessing.TypeVectorPoint], optional=True))
         self.addParameter(QgsProcessingParameterField(
-            self.EVENT_WEIGHT, "Event weight field (each event counts this much)", None,
+            self.EVENT_WEIGHT, "Event weight field", None,
             self.EVENTS, QgsProcessingParameterField.Numeric, optional=True))
         self.addParameter(QgsProcessingParameterField(
             self.FIELD, "Room field to analyse instead of events", None, self.ROOMS,

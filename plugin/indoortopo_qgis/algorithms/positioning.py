@@ -156,18 +156,18 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
         self.addParameter(QgsProcessingParameterVectorLayer(
             self.ROOMS, "Rooms (polygons, e.g. from Rooms and doors)", [QgsProcessing.TypeVectorPolygon]))
         self.addParameter(QgsProcessingParameterVectorLayer(
-            self.ADJACENCY, "Room adjacency (default: from the rooms' file)",
+            self.ADJACENCY, "Room adjacency (default: rooms' file)",
             [QgsProcessing.TypeVectorLine], optional=True))
         self.addParameter(QgsProcessingParameterString(
             self.ROOM_ID, "Room id field", "room_id"))
         self.addParameter(QgsProcessingParameterVectorLayer(
             self.FINGERPRINTS, "Survey fingerprints (points)", [QgsProcessing.TypeVectorPoint]))
         self.addParameter(QgsProcessingParameterString(
-            self.AP_PREFIX, "Access point field prefix (default: automatic)", optional=True))
+            self.AP_PREFIX, "Access point field prefix (default: auto)", optional=True))
         self.addParameter(QgsProcessingParameterNumber(
             self.MISSING, "Not-heard value", QgsProcessingParameterNumber.Double, 100.0))
         self.addParameter(QgsProcessingParameterString(
-            self.TRACK_FIELD, "Survey track field (cross-validation groups)", "track",
+            self.TRACK_FIELD, "Survey track field (CV groups)", "track",
             optional=True))
         self.addParameter(QgsProcessingParameterEnum(
             self.CLASSIFIER, "Classifier", options=list(self.CLASSIFIER_NAMES), defaultValue=0))
@@ -275,7 +275,7 @@ class PredictRoomsAlgorithm(TrainRoomClassifierAlgorithm):
         self.addParameter(QgsProcessingParameterVectorLayer(
             self.FINGERPRINTS, "Fingerprints (points or a table)", [QgsProcessing.TypeVector]))
         self.addParameter(QgsProcessingParameterString(
-            self.AP_PREFIX, "Access point field prefix (default: automatic)", optional=True))
+            self.AP_PREFIX, "Access point field prefix (default: auto)", optional=True))
         self.addParameter(QgsProcessingParameterNumber(
             self.MISSING, "Not-heard value", QgsProcessingParameterNumber.Double, 100.0))
         self.addParameter(QgsProcessingParameterFeatureSink(

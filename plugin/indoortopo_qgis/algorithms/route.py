@@ -46,7 +46,7 @@ class RouteAlgorithm(RouteInputs):
             self.CORNER_CUTTING, "Allow corner cutting (diagonals past corners)",
             False))
         self.addParameter(QgsProcessingParameterNumber(
-            self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 pixels)",
+            self.SNAP_TOLERANCE, "Snap tolerance (map units; default 5 px)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=0.0))
         self.addParameter(QgsProcessingParameterNumber(
             self.THETA, "Bottleneck threshold theta (layers)",
