@@ -315,12 +315,14 @@ def _count(mark, value, comp, q):
 
 
 @_jit
-def _keeps_pieces(labels, r0, c0, r1, c1, qr, qc, n, wrong, right):
+def _keeps_pieces(labels, qr, qc, n, wrong, right):
     """Moving pixels ``qr, qc`` (n) from room ``wrong`` to ``right`` splits neither and leaves no island.
 
-    Checked in the window: ``wrong`` keeps its number of pieces there and
-    ``right`` gains none.
+    Checked in the box of the pixels grown by 3: ``wrong`` keeps its number
+    of pieces there and ``right`` gains none.
     """
+    r0, c0 = max(0, qr[:n].min() - 3), max(0, qc[:n].min() - 3)
+    r1, c1 = min(labels.shape[0], qr[:n].max() + 4), min(labels.shape[1], qc[:n].max() + 4)
     mark = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
     for y in range(r0, r1):
         for x in range(c0, c1):
@@ -382,7 +384,7 @@ def _straighten(labels, free, hp, ends, room_a, room_b, clearance, gain, changed
             right, wrong = (pos_room, neg_room) if positive else (neg_room, pos_room)
             n = _flood(labels, free, hp, clearance[d], r0, c0, seen, qr, qc, mr, mc, nr, nc, ar, ac, ur, uc,
                        length, radius, wrong, positive)
-            if n <= 0 or not _keeps_pieces(labels, r0, c0, r1, c1, qr, qc, n, wrong, right):
+            if n <= 0 or not _keeps_pieces(labels, qr, qc, n, wrong, right):
                 continue
             for j in range(n):
                 labels[qr[j], qc[j]] = right
@@ -491,17 +493,22 @@ def straighten(labels, free, heights, doors, count, *, in_place=False):
     return out, gain, _with_pixels(out, doors, np.flatnonzero(changed))
 
 
+@_jit
 def _borders(labels, px, a, b):
     """Whether each pixel ``px`` (m, 2) is in room ``a`` or ``b`` and has an 8-neighbour in the other."""
-    lab = np.pad(labels, 1)
-    r, c = px[:, 0] + 1, px[:, 1] + 1
-    own = lab[r, c]
-    other = np.where(own == a, b, a)
-    near = np.zeros(len(px), dtype=bool)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            near |= lab[r + dr, c + dc] == other
-    return ((own == a) | (own == b)) & near
+    rows, cols = labels.shape
+    out = np.zeros(px.shape[0], dtype=np.bool_)
+    for i in range(px.shape[0]):
+        r, c = px[i, 0], px[i, 1]
+        own = labels[r, c]
+        if own != a[i] and own != b[i]:
+            continue
+        other = b[i] if own == a[i] else a[i]
+        for y in range(max(0, r - 1), min(rows, r + 2)):
+            for x in range(max(0, c - 1), min(cols, c + 2)):
+                if labels[y, x] == other:
+                    out[i] = True
+    return out
 
 
 def _with_pixels(labels, doors, which):
@@ -526,7 +533,7 @@ def _with_pixels(labels, doors, which):
               & (px[:, 0] < np.ceil(m[:, 0] + radius[pd]) + 2)
               & (px[:, 1] >= np.maximum(0, np.floor(m[:, 1] - radius[pd]) - 1))
               & (px[:, 1] < np.ceil(m[:, 1] + radius[pd]) + 2))
-    keep = ~(hit[pd] & inside) & _borders(labels, px, doors.room_a[pd], doors.room_b[pd])
+    keep = ~(hit[pd] & inside) & _borders(labels, px, doors.room_a[pd].astype(np.int64), doors.room_b[pd].astype(np.int64))
     door = np.r_[pd[keep], new_door]
     flat = np.r_[px[keep, 0] * cols + px[keep, 1], new]
     order = np.lexsort((flat, door))
