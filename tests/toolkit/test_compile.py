@@ -139,6 +139,7 @@ def test_groups_name_registered_modules():
 
 def test_prepare_says_so_only_when_cold(monkeypatch):
     said, compiled = [], []
+    monkeypatch.setattr(_compile, "_ready", set())  # as in a fresh process
     monkeypatch.setattr(_compile, "cold", lambda names=None: list(names or [])[:3])
     monkeypatch.setattr(_compile, "compile_kernels", lambda names, **kw: compiled.append(names) or {})
     _compile.prepare("tree", lambda f, m: said.append(m))
@@ -147,7 +148,9 @@ def test_prepare_says_so_only_when_cold(monkeypatch):
     said.clear()
     monkeypatch.setattr(_compile, "cold", lambda names=None: [])
     _compile.prepare("tree", lambda f, m: said.append(m))
-    assert said == []
+    assert said == [] and _compile._ready == {"tree"}
+    monkeypatch.setattr(_compile, "cold", lambda names=None: 1 / 0)  # not looked at again
+    _compile.prepare("tree", lambda f, m: said.append(m))
 
 
 _IMPORTS = textwrap.dedent("""

@@ -135,6 +135,7 @@ COST = {
 MESSAGE = "preparing the fast kernels for this machine, once: about {seconds:.0f} s"
 
 _lock = threading.RLock()  # one compile at a time per process; jobs wait for a background one
+_ready = set()  # groups found compiled in this process (their kernels stay loaded or cached)
 
 
 def kernel_names(groups=None):
@@ -383,8 +384,11 @@ def prepare(group, progress, *, processes=None):
     message)`` callable).  Waits for a compile already running in this
     process (the QGIS plugin's background task) instead of starting another.
     """
+    if group in _ready:
+        return
     names = kernel_names([group])
     if not cold(names):
+        _ready.add(group)
         return
     if not _lock.acquire(blocking=False):
         progress(0.0, "waiting for the fast kernels being prepared in the background (once per machine)")
