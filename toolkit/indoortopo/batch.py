@@ -776,8 +776,11 @@ def _warm_up(numba_threads=1):
     """Compile the numba kernels of a worker on a tiny plan (before timing)."""
     _numba_threads(numba_threads)
     import numpy as np
+    from . import _compile
+    from ._validate import Progress
     from .io import floorplan_from_array
     from .jobs import rooms_job
+    _compile.prepare("rooms", Progress(None), processes=1)  # in this worker: no processes of its own
     free = np.zeros((7, 13), bool)
     free[1:6, 1:6] = free[1:6, 7:12] = True
     free[3, 6] = True
