@@ -304,7 +304,8 @@ def test_destination_is_the_nth_door(goal_col, east, text):
     route = r.route(start, _pt(t, goal_col + 0.5, 35.5))
     for n in (1, 3, 5):
         g = guide(r, route, max_instructions=n, metres_per_pixel=0.1)
-        assert f"the destination is the {text}" in g.instructions[-1].text
+        lead = "it is the" if n == 1 else "the destination is the"  # N = 1: "Go to the destination (…); it is …"
+        assert f"{lead} {text}" in g.instructions[-1].text, g.text
         assert sum(i.length for i in g.instructions) == pytest.approx(route.length, rel=0.01)  # metres
 
 

@@ -1008,16 +1008,21 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
         prog(0.7, f"{first.shape[0]} plateaus")
         evaluated = 1
         seen = {pool[0].key}
+        refined = 0
         for rank, i in enumerate(order, start=1):
             b = int(last[i])
             fwd = _rk.trace(pf, r._width, q.src, b)
             back = _rk.trace(pb, r._width, q.dst, b)[::-1]
             c = q.make(np.concatenate([fwd, back[1:]]), rank)
-            if wtab is not r._wtab and c.key not in seen:
+            limit_cost = (sel["max_stretch"] or math.inf) * pool[0].cost * (1 + _TIE)
+            if wtab is not r._wtab and c.key not in seen and c.cost > limit_cost \
+                    and refined < 2 * sel["k"]:
                 # a plain-weighted via path hugs the walls: pull it to the middle of its
-                # corridors by a search of the router's weighting in a band around it
+                # corridors by a search of the router's weighting in a band around it (only
+                # when the stretch limit would drop it; at most 2 k of them)
                 better, n_settled = _refine(q, c, radius)
                 searches += 1
+                refined += 1
                 q.settled += n_settled
                 if better is not None:
                     c = better

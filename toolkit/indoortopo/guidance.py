@@ -712,11 +712,12 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     elif landmark is not None and out:
         last_ins = out[-1]
         phrase = f"the destination is the {_ordinal(landmark[0])} door on your {landmark[1]}"
-        text = last_ins.text.rstrip(".")
-        if last_ins.kind == "go":
-            text = text.replace("Go to the destination (", "Go (")
-        text = text.replace("; you have arrived", "").replace(" and go through the door to", " to")
-        text = text.replace("walk to the destination", "walk on").replace(" to the destination", "")
+        text = last_ins.text.rstrip(".").replace("; you have arrived", "")
+        if last_ins.kind == "go":  # "Go to the destination (30 m through 2 doors); it is the ..."
+            phrase = phrase.replace("the destination is", "it is")
+        else:
+            text = text.replace(" and go through the door to", " to")
+            text = text.replace("walk to the destination", "walk on").replace(" to the destination", "")
         out[-1] = replace(last_ins, text=f"{text}; {phrase}; you have arrived.")
     thresholds = {"theta": int(router.default_theta) if segs.by == "rooms" else None,
                   "hall_height": float(hall_height), "corridor_ratio": float(CORRIDOR_RATIO),
