@@ -200,15 +200,21 @@ def main():
     ap.add_argument("--size", type=int, default=2000)
     ap.add_argument("--skip-ipa", action="store_true")
     ap.add_argument("--skip-speed", action="store_true")
+    ap.add_argument("--skip-quality", action="store_true")
     ap.add_argument("--json")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
-    corridor_plans()
     res = {"quality": []}
-    plans = [("corridor_loop", synthetic.corridor_loop(n_corridors=2, room=(60, 40), corridor=12,
-                                                       length=80, door=4).free),
-             ("office_600x800", synthetic.office_floor((600, 800), seed=1).free)]
-    if not args.skip_ipa and IPA.is_dir():
+    if args.skip_quality:
+        plans = []
+    else:
+        corridor_plans()
+        plans = [("corridor_loop", synthetic.corridor_loop(n_corridors=2, room=(60, 40), corridor=12,
+                                                           length=80, door=4).free),
+                 ("office_600x800", synthetic.office_floor((600, 800), seed=1).free)]
+    if args.skip_quality:
+        pass
+    elif not args.skip_ipa and IPA.is_dir():
         for p in sorted(IPA.glob("*.png")):
             if p.stem.endswith(("_furnitures", "_gt_segmentation")):
                 continue

@@ -302,12 +302,23 @@ def _band_walk(hp, width, path, radius, cap, mark, stamp, out):
     n = hp.shape[0]
     store = out.shape[0] > 0
     count = 0
+    last = -1
+    last_r = -1
     for i in range(path.shape[0]):
         p = path[i]
         pc = p % width
         r = radius
         if r < 0:
             r = min(np.int64(hp[p]), cap)
+        if last >= 0 and i < path.shape[0] - 1:
+            # a square whose centre is within a quarter of the last one's radius adds only a
+            # thin strip: skip it (the band is then at least 3/4 of the radius wide)
+            dr_ = abs(p // width - last // width)
+            dc_ = abs(pc - last % width)
+            if max(dr_, dc_) * 4 <= last_r and r <= last_r:
+                continue
+        last = p
+        last_r = r
         c0 = max(-r, -pc)
         c1 = min(r, width - 1 - pc)
         for dr in range(-r, r + 1):
@@ -334,7 +345,11 @@ def band_pixels(hp, width, path, radius, cap, mark, stamp):
     own height (its clearance: across a corridor the band then reaches from
     wall to wall) capped at ``cap``.  ``mark`` (int32, n) records visits
     with the stamps ``stamp`` and ``stamp + 1`` (two passes: count, then
-    fill); the caller's next stamp must be above ``stamp + 1``.
+    fill); the caller's next stamp must be above ``stamp + 1``.  Squares
+    centred within a quarter of the radius of the last one taken are
+    skipped (they add a thin strip), so the band reaches at least three
+    quarters of the radius from every path pixel and costs about
+    ``8 r`` visits per path pixel instead of ``(2 r + 1)²``.
     """
     empty = np.empty(0, np.int64)
     count = _band_walk(hp, width, path, radius, cap, mark, stamp, empty)

@@ -1016,10 +1016,10 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
             c = q.make(np.concatenate([fwd, back[1:]]), rank)
             limit_cost = (sel["max_stretch"] or math.inf) * pool[0].cost * (1 + _TIE)
             if wtab is not r._wtab and c.key not in seen and c.cost > limit_cost \
-                    and refined < 2 * sel["k"]:
+                    and refined < sel["k"] - 1:
                 # a plain-weighted via path hugs the walls: pull it to the middle of its
                 # corridors by a search of the router's weighting in a band around it (only
-                # when the stretch limit would drop it; at most 2 k of them)
+                # when the stretch limit would drop it; at most k - 1 of them)
                 better, n_settled = _refine(q, c, radius)
                 searches += 1
                 refined += 1
