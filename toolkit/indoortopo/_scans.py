@@ -252,34 +252,70 @@ def ray_fragments(free, unknown, max_pixels):
     return hit[comp]
 
 
+@_pjit
+def _row_counts(lp):
+    """Per row of a padded label array: pairs of 8-neighbours (E, SW, S, SE) with two different nonzero labels."""
+    rows, cols = lp.shape
+    counts = np.zeros(rows, dtype=np.int64)
+    for r in nb.prange(1, rows - 1):
+        n = 0
+        for c in range(1, cols - 1):
+            la = lp[r, c]
+            if la == 0:
+                continue
+            for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
+                lb = lp[r + dr, c + dc]
+                if lb != la and lb != 0:
+                    n += 1
+        counts[r] = n
+    return counts
+
+
 def label_pairs(labels, padded_height):
     """Boundary pairs of a label raster in the form of ``ComponentTree._pairs`` (8-neighbourhood).
 
     Returns (a, b, level, p, q, width): labels a < b, ``level = min(h_p, h_q)``,
-    padded flat indices p (in a) and q (in b), and the padded width.
+    padded flat indices p (in a) and q (in b), and the padded width; the pairs
+    come from :func:`indoortopo._kernels.basin_boundaries`, as the tree's do.
     """
+    from . import _kernels
+
     rows, cols = labels.shape
     lp = np.zeros((rows + 2, cols + 2), dtype=np.int32)
     lp[1:-1, 1:-1] = labels
-    width = cols + 2
-    lf = lp.ravel()
-    hf = np.asarray(padded_height).ravel()
-    idx = np.flatnonzero(lf)
-    parts = []
-    for off in (1, width - 1, width, width + 1):  # E, SW, S, SE
-        j = idx + off
-        keep = (lf[j] != 0) & (lf[j] != lf[idx])
-        parts.append((idx[keep], j[keep]))
-    i = np.concatenate([x for x, _ in parts])
-    j = np.concatenate([y for _, y in parts])
-    la, lb = lf[i], lf[j]
-    swap = la > lb
-    p = np.where(swap, j, i).astype(np.int64)
-    q = np.where(swap, i, j).astype(np.int64)
-    a = np.minimum(la, lb).astype(np.int32)
-    b = np.maximum(la, lb).astype(np.int32)
-    level = np.minimum(hf[i], hf[j]).astype(np.int32)
-    return a, b, level, p, q, width
+    a, b, level, p, q = _kernels.basin_boundaries(lp, np.asarray(padded_height), _row_counts(lp))
+    return a, b, level, p, q, cols + 2
+
+
+@_pjit
+def _room_stats(labels, height, n, nt):
+    """Per room 1..n: pixels, highest height and the first pixel (scan order) at that height (``nt`` row bands)."""
+    rows, cols = labels.shape
+    area = np.zeros((nt, n + 1), dtype=np.int64)
+    top = np.full((nt, n + 1), -1, dtype=np.int64)
+    at = np.zeros((nt, n + 1), dtype=np.int64)
+    chunk = (rows + nt - 1) // nt
+    for t in nb.prange(nt):
+        for r in range(t * chunk, min(rows, (t + 1) * chunk)):
+            for c in range(cols):
+                k = labels[r, c]
+                if k == 0:
+                    continue
+                area[t, k] += 1
+                h = height[r, c]
+                if h > top[t, k]:
+                    top[t, k] = h
+                    at[t, k] = r * cols + c
+    out_area = np.zeros(n + 1, dtype=np.int64)
+    out_top = np.full(n + 1, -1, dtype=np.int64)
+    out_at = np.zeros(n + 1, dtype=np.int64)
+    for t in range(nt):  # threads hold rows in order: the first thread with the top wins
+        for k in range(n + 1):
+            out_area[k] += area[t, k]
+            if top[t, k] > out_top[k]:
+                out_top[k] = top[t, k]
+                out_at[k] = at[t, k]
+    return out_area, out_top, out_at
 
 
 def absorb_small(labels, max_pixels, rounds=3):
@@ -367,30 +403,18 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
             labels[frag] = 0
         absorb_small(labels, int(ABSORB_M2 / pixel_size ** 2))
     unassigned = int(np.count_nonzero(free & (labels == 0)))
-    # renumber 1..n by first pixel, keeping the turned plan's kernels of each room
+    # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
     present = np.bincount(labels.ravel(), minlength=r2.count + 1)[1:] > 0
     old = np.flatnonzero(present) + 1
-    flat = labels.ravel()
-    first = np.full(r2.count + 1, flat.size, dtype=np.int64)
-    nz = np.flatnonzero(flat)
-    np.minimum.at(first, flat[nz], nz)
-    old = old[np.argsort(first[old], kind="stable")]
     lut = np.zeros(r2.count + 1, dtype=np.int32)
     lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
     labels = lut[labels]
     n = int(old.size)
     kernels = tuple(r2.kernels[k - 1] for k in old)
-    height = pyramid.height
-    area = np.bincount(labels.ravel(), minlength=n + 1)[1:].astype(np.int64)
-    # representative: the highest pixel of each room (first in scan order among ties)
-    flat_l = labels.ravel()
-    nz = np.flatnonzero(flat_l)
-    hv = height.ravel()[nz].astype(np.int64)
-    order = np.lexsort((nz, -hv, flat_l[nz]))
-    head = order[np.r_[True, flat_l[nz][order][1:] != flat_l[nz][order][:-1]]] if nz.size else order
-    pix = nz[head]
-    rep = np.stack([pix // labels.shape[1], pix % labels.shape[1]], axis=1).astype(np.int64)
-    max_height = hv[head].astype(np.int32)
+    area, top, at = _room_stats(labels, pyramid.height, n, nb.get_num_threads())
+    area = area[1:]
+    max_height = top[1:].astype(np.int32)
+    rep = np.stack([at[1:] // labels.shape[1], at[1:] % labels.shape[1]], axis=1).astype(np.int64)
     pairs = label_pairs(labels, pyramid._padded)
     ident = np.arange(n + 1, dtype=np.int32)
     doors = _rooms._doors(SimpleNamespace(_pairs=pairs), ident, n, pyramid._mask)
