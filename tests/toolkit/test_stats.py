@@ -211,7 +211,7 @@ def test_statistics_equal_the_textbook_formulas_by_hand(transform):
                              geometry=[box(i, 0, i + 0.9, 1) for i in range(4)], crs=CRS)
     adj = pd.DataFrame({"room_a": [1, 2, 3], "room_b": [2, 3, 4]})
     w = stats.room_weights(rooms, adjacency=adj, transform=transform)
-    gi = stats.local_gi(x, w, permutations=0, inference="norm")
+    gi = stats.local_gi(x, w, permutations=0, p_values="normal")
     lisa = stats.local_moran(x, w, permutations=9)
     glob = stats.global_autocorrelation(x, w, permutations=0)
     np.testing.assert_allclose(gi.z, gi_hand)

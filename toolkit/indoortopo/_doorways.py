@@ -481,16 +481,36 @@ def straighten(labels, free, heights, doors, count, *, in_place=False):
     >>> rooms.area.tolist()
     [68, 68]
     """
-    gain = np.zeros(count, dtype=np.int64)
+    none = np.zeros(count, dtype=np.int64)
     if doors.count == 0:
-        return labels, gain, doors
-    out = labels if in_place else labels.copy()
-    changed = np.zeros(doors.count, dtype=np.bool_)
+        return labels, none, doors
     free = np.ascontiguousarray(free, dtype=np.bool_)
-    _straighten(out, free, heights, doors.ends, doors.room_a, doors.room_b, doors.clearance, gain, changed)
-    if not changed.any():
-        return labels, gain, doors
-    return out, gain, _with_pixels(out, doors, np.flatnonzero(changed))
+    active = np.ones(doors.count, dtype=bool)
+    # A move must never take a door away: where the two rooms of a door no
+    # longer touch near its line (it can happen where doorways overlap), the
+    # doors involved keep their watershed border and the rest is done again.
+    for _ in range(4):
+        idx = np.flatnonzero(active)
+        out = labels.copy()
+        gain = np.zeros(count, dtype=np.int64)
+        sub = np.zeros(idx.size, dtype=np.bool_)
+        _straighten(out, free, heights, doors.ends[idx], doors.room_a[idx], doors.room_b[idx],
+                    doors.clearance[idx], gain, sub)
+        changed = np.zeros(doors.count, dtype=bool)
+        changed[idx] = sub
+        if not changed.any():
+            break
+        new = _with_pixels(out, doors, np.flatnonzero(changed))
+        lost = new.n_pixels == 0
+        if not lost.any():
+            if in_place:
+                labels[...] = out
+                out = labels
+            return out, gain, new
+        rooms = np.zeros(count + 1, dtype=bool)
+        rooms[doors.room_a[lost]] = rooms[doors.room_b[lost]] = True
+        active &= ~(lost | (changed & (rooms[doors.room_a] | rooms[doors.room_b])))
+    return labels, none, doors
 
 
 @_jit
