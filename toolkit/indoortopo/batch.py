@@ -832,12 +832,13 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
             return PlanOutcome(status="cancelled", **base)
         plans_dir = Path(out) / "plans"
         target = plans_dir / f"{spec.plan_id}.gpkg"
-        written = list(io.write_layers(target, layers))
+        # the plan's own outputs (a broken one from an earlier run is replaced, not updated)
+        written = list(io.write_layers(target, layers, update=False))
         hot_path = None
         if hot_layers is not None:
             from . import stats
             hot_path = plans_dir / f"{spec.plan_id}_hotspots.gpkg"
-            written.extend(stats.write_hotspots(hot_layers, hot_path))
+            written.extend(stats.write_hotspots(hot_layers, hot_path, update=False))
         outcome = PlanOutcome(
             status="done", output=str(target), hotspots=None if hot_path is None else str(hot_path),
             rooms=int(result.rooms.count), doors=int(result.rooms.doors.count),

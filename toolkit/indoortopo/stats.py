@@ -1810,7 +1810,7 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
                          provenance=prov)
 
 
-def write_hotspots(result, path, *, table=None):
+def write_hotspots(result, path, *, table=None, update=True):
     """Write the room layer with the statistics, and the global statistics table.
 
     Parameters
@@ -1824,6 +1824,9 @@ def write_hotspots(result, path, *, table=None):
         Global statistics as CSV; a JSON file with the same name and the
         suffix ``.json`` is written beside it.  Default: ``<path
         stem>_global.csv`` beside ``path`` (``global.csv`` in a folder).
+    update : bool, default True
+        Passed to :func:`indoortopo.io.write_layers`: keep the other layers of
+        an existing GeoPackage; ``False`` replaces a file the caller made.
 
     Returns
     -------
@@ -1847,7 +1850,7 @@ def write_hotspots(result, path, *, table=None):
     layers = {"hotspots": result.layer}
     if result.grid is not None:
         layers["grid"] = result.grid.layer
-    written = list(io.write_layers(p, layers))
+    written = list(io.write_layers(p, layers, update=update))
     written.append(io.write_text(table, result.table().to_csv(index=False)))
     written.append(io.write_json(table.with_suffix(".json"), {
         "global": result.global_stats.as_dict(),
