@@ -224,11 +224,13 @@ def test_point_picked_on_a_canvas_in_another_crs_arrives_in_the_plans_crs(plugin
         QgsApplication.processEvents()
         text = panel.findChild(QLineEdit).text()
         value = wrapper.parameterValue()
-    finally:
+    finally:  # tear down in order: the map tool, the wrapper, its panel, then the canvas
         if canvas.mapTool() is not None:
             canvas.unsetMapTool(canvas.mapTool())
+        del wrapper
         panel.close()
         panel.deleteLater()
+        QgsApplication.processEvents()
         canvas.close()
         canvas.deleteLater()
         QgsApplication.processEvents()
