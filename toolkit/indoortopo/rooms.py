@@ -172,8 +172,10 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     height map from the maximal components.  A method maps kernels to rooms;
     basins of kernels in one room are merged.  Doors are the 8-connected
     pieces of the boundary between two rooms; each door's line runs along the
-    shortest chord of the free space through the door's saddle pixels (to
-    about one degree), from wall to wall, so its length is the door's width.
+    shortest chord of the free space across the opening (to about one
+    degree), from wall end to wall end halfway through the wall, so its
+    length is the door's width, and in each doorway the two rooms' border is
+    that line (see :mod:`indoortopo._doorways`).
 
     References
     ----------
