@@ -373,3 +373,25 @@ def test_waypoints_are_named_and_end_a_step():
         assert sum(i.length for i in g.instructions) == pytest.approx(route.length, rel=0.01)
         # out of the first office, the goal is the second door on the right
         assert "the destination is the second door on your right" in g.instructions[-1].text
+
+
+def test_doors_on_the_other_side_are_not_counted():
+    # offices on both sides: walking east the two offices to the north are on the left
+    from indoortopo import io as tio
+    from indoortopo.guidance import guide
+
+    free = np.zeros((72, 130), bool)
+    free[25:45, 1:128] = True
+    for c0 in (15, 45, 75):
+        free[47:69, c0:c0 + 22] = True
+        free[45:47, c0 + 7:c0 + 16] = True
+    for c0 in (30, 60):
+        free[1:23, c0:c0 + 22] = True
+        free[23:25, c0 + 7:c0 + 16] = True
+    plan = tio.floorplan_from_array(free, pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    south = guide(r, r.route(_pt(t, 3.5, 35.5), _pt(t, 86.5, 58.5)), metres_per_pixel=0.1)
+    assert "the destination is the third door on your right" in south.text, south.text
+    north = guide(r, r.route(_pt(t, 3.5, 35.5), _pt(t, 71.5, 10.5)), metres_per_pixel=0.1)
+    assert "the destination is the second door on your left" in north.text, north.text
