@@ -53,7 +53,6 @@ KERNELS = {
         "accumulate_tree": "(int32[::1], int64[::1], int64[::1], int64[:, ::1], int64[::1], int32[::1],"
                            " int64[:, ::1])",
         "reduce_bbox": "(int64[::1], int64[:, ::1], int64)",
-        "door_lines": "(uint8[:, ::1], float64[::1], float64[::1], int64[::1], int64)",
         "_relabel": "(int32[:, :], int32[::1], int32[:, ::1])",
     },
     "_runs": {
@@ -97,10 +96,25 @@ KERNELS = {
         "ellipse": "(float64[::1], float64[::1], int64, int64, float64, float64, uint8[::1])",
         "penalised_cost": "(int32[::1], float64[:, ::1], int64, int64[::1], float64[::1], int32[::1],"
                           " float64[::1])",
+        "band_pixels": "(int32[::1], int64, int64[::1], int64, int64, int32[::1], int64)",
+    },
+    "_doorways": {
+        "door_lines": "(uint8[:, ::1], int32[:, ::1], float64[::1], float64[::1], int64[::1], int64[:, ::1],"
+                      " int64)",
+        "_straighten": "(int32[:, ::1], boolean[:, ::1], int32[:, ::1], float64[:, :, ::1], int32[::1],"
+                       " int32[::1], int32[::1], int64[::1], boolean[::1])",
+        "_border": "(int32[:, ::1], float64[:, :, ::1], int32[::1], int32[::1], int64[::1], int64[::1],"
+                   " int64[::1])",
+        "_borders": "(int32[:, ::1], int64[:, ::1], int64[::1], int64[::1])",
+    },
+    "_scans": {
+        "_angle_sums": "(uint8[:, ::1],)",
+        "_row_counts": "(int32[:, ::1],)",
+        "_room_stats": "(int32[:, ::1], int32[:, :], int64, int64)",
     },
 }
 
-_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_trace")
+_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_doorways", "_scans", "_trace")
 #: The kernel modules each job needs (a job prepares only these).
 GROUPS = {
     "rooms": _ROOMS,
@@ -119,7 +133,7 @@ COST = {
     "_kernels._label_kernels": 1.3, "_kernels._follow_chains": 0.8, "_kernels._basin_tables": 5.0,
     "_kernels.basin_boundaries": 1.4, "_kernels._gather_pairs": 0.2, "_kernels._merge_tables": 0.3,
     "_kernels.group_pixels": 0.9, "_kernels.kruskal": 0.3, "_kernels.expand_tree": 0.7,
-    "_kernels.accumulate_tree": 1.0, "_kernels.reduce_bbox": 0.3, "_kernels.door_lines": 2.3,
+    "_kernels.accumulate_tree": 1.0, "_kernels.reduce_bbox": 0.3, "_doorways.door_lines": 2.3,
     "_kernels._relabel": 0.4, "_runs._count_runs": 0.8, "_runs._fill_runs": 0.6, "_runs._components": 0.8,
     "_runs._small_roots": 0.3, "_runs._paint": 0.8, "_runs._large_at": 0.4, "_runs._touching": 0.3,
     "_openings._transpose_words": 1.8, "_openings._find_chords": 3.1, "_openings._shortest": 0.6,

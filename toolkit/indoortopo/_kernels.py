@@ -1087,56 +1087,6 @@ def _chord(fp, y, x, th, limit):
     return t1 + t2, t1, t2
 
 
-@_pjit
-def door_lines(fp, cy, cx, start, nangles):
-    """Shortest chord of the free space through each door's candidate points.
-
-    The candidates of door ``d`` are ``cy[start[d]:start[d + 1]]``,
-    ``cx[...]`` (pixel centres at the door's saddle).  Over the candidates
-    and ``nangles`` directions in [0, pi), find the shortest segment through
-    the point whose ends touch blocked pixels; the best direction is then
-    refined to 1/16 of the angle step.  Rays stop as soon as they are longer
-    than the best chord so far.  Doors are done in parallel.  Returns ends
-    (nd, 2, 2) as (row, col) pairs.
-    """
-    nd = start.shape[0] - 1
-    step = np.pi / nangles
-    ends = np.zeros((nd, 2, 2))
-    for d in nb.prange(nd):
-        _door_line(fp, cy, cx, start, nangles, step, ends, d)
-    return ends
-
-
-@_jit
-def _door_line(fp, cy, cx, start, nangles, step, ends, d):
-    """Door ``d`` of :func:`door_lines` (compiled apart from the parallel loop, whose body numba compiles twice)."""
-    best = 1e300
-    arg = -1
-    ang = 0.0
-    for j in range(start[d], start[d + 1]):
-        for k in range(nangles):
-            th = step * k
-            w, _, _ = _chord(fp, cy[j], cx[j], th, best - 1e-9)
-            if w < best - 1e-9:
-                best = w
-                arg = j
-                ang = th
-    if arg < 0:
-        return
-    bw = 1e300
-    for k in range(-16, 17):
-        th = ang + step * k / 16.0
-        w, t1, t2 = _chord(fp, cy[arg], cx[arg], th, bw - 1e-9)
-        if w < bw - 1e-9:
-            bw = w
-            uy = np.sin(th)
-            ux = np.cos(th)
-            ends[d, 0, 0] = cy[arg] - t2 * uy
-            ends[d, 0, 1] = cx[arg] - t2 * ux
-            ends[d, 1, 0] = cy[arg] + t1 * uy
-            ends[d, 1, 1] = cx[arg] + t1 * ux
-
-
 def relabel(labels, lut):
     """``lut[labels]`` for a 2-D label array, in parallel over rows.
 
