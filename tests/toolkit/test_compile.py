@@ -42,6 +42,13 @@ _CHECK = textwrap.dedent("""
     route_job(plan, a, b, weighting="plain", corner_cutting=True)
     for m in ("penalty", "penalty-topology", "plateau", "plateau-height"):
         alternatives_job(plan, a, b, k=3, method=m)
+    # the same plan as a robot's scan: its left 40 columns unknown space
+    import dataclasses
+    import numpy as np
+    unknown = np.zeros(plan.shape, bool)
+    unknown[:, :40] = True
+    scan = io.floorplan_from_array(plan.free & ~unknown, transform=plan.transform, crs=plan.crs)
+    jobs.rooms_job(dataclasses.replace(scan, unknown=unknown)).layers
     out = {"misses": {}, "hits": [], "unregistered": [], "cold": _compile.cold()}
     registered = set(_compile.kernel_names())
     for name, mod in sorted(sys.modules.items()):
