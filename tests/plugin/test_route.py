@@ -138,5 +138,5 @@ def test_route_uses_a_given_rooms_layer_or_label_raster(plugin, office_tif, ends
         assert ids == direct.segments.room_id.tolist()
     wrong = tmp_path / "wrong.tif"
     tio.write_raster(wrong, np.ones((5, 5), np.uint32), transform=plan.transform, crs=plan.crs)
-    with pytest.raises(QgsProcessingException, match="the Room label raster .* has 5 x 5 pixels"):
+    with pytest.raises(QgsProcessingException, match="the Room labels .* has 5 x 5 pixels"):
         processing.run("indoortopo:route", dict(base, LABELS=QgsRasterLayer(str(wrong), "w")))

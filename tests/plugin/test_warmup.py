@@ -7,9 +7,12 @@ def test_loading_the_plugin_starts_the_compile_task(plugin):
     from indoortopo import _compile
     from indoortopo_qgis.warmup import CompileTask
 
+    from qgis.PyQt import sip
+
     task = plugin.compile_task
     assert isinstance(task, CompileTask)
-    assert task.description() == CompileTask.DESCRIPTION
+    if not sip.isdeleted(task):  # the task manager deletes a finished task
+        assert task.description() == CompileTask.DESCRIPTION
     # registered with QGIS's task manager (it may have finished, and then left it, already)
     running = [t for t in QgsApplication.taskManager().tasks() if t.description() == CompileTask.DESCRIPTION]
     assert running or task.done.is_set()

@@ -39,8 +39,8 @@ class AlternativesAlgorithm(RouteInputs):
     )
     DISTINCTS = ("rooms+homotopy", "homotopy", "rooms", "components", "sequence", "jaccard")
     DISTINCT_NAMES = (
-        "Different side of a real obstacle, or different rooms",
-        "Different side of a real obstacle (homotopy class)",
+        "Other side of an obstacle, or other rooms",
+        "Other side of an obstacle (homotopy class)",
         "Different set of rooms",
         "Different set of threshold components (layer tau)",
         "Different sequence of components (layer tau)",

@@ -139,7 +139,7 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
             self.PIXEL_SIZE, "Pixel size in map units (no georeference)",
             QgsProcessingParameterNumber.Double, None, optional=True, minValue=1e-12))
         self.addParameter(QgsProcessingParameterCrs(
-            self.CRS, "CRS of a raster that has none (e.g. a PNG with a world file, no .prj)",
+            self.CRS, "CRS of a plan without one",
             optional=True))
         self.initOutputs()
 
@@ -235,11 +235,10 @@ class RouteInputs(IndoorTopoAlgorithm):
         from qgis.core import QgsProcessing, QgsProcessingParameterFeatureSource
 
         self.addParameter(QgsProcessingParameterFeatureSource(
-            self.ROOMS, "Rooms layer of an earlier rooms run on this plan (optional; default: the "
-                        "plan is segmented as the rooms algorithm does)",
+            self.ROOMS, "Rooms layer of an earlier rooms run",
             [QgsProcessing.TypeVectorPolygon], optional=True))
         self.addParameter(QgsProcessingParameterRasterLayer(
-            self.LABELS, "Room label raster of an earlier rooms run on this plan (optional)",
+            self.LABELS, "Room labels of an earlier rooms run",
             optional=True))
 
     def roomInputs(self, parameters, context, plan, feedback=None):  # noqa: N802
@@ -252,7 +251,7 @@ class RouteInputs(IndoorTopoAlgorithm):
         has_labels = self._optional(parameters, self.LABELS) is not None
         if has_rooms and has_labels:
             raise QgsProcessingException(
-                "give the Rooms layer or the Room label raster, not both (two forms of one result)")
+                "give the Rooms layer or the Room labels, not both (two forms of one result)")
         if has_rooms:
             source = self.parameterAsSource(parameters, self.ROOMS, context)
             if source is None:
@@ -266,8 +265,8 @@ class RouteInputs(IndoorTopoAlgorithm):
             path = adapter._file_path(layer) if layer is not None else None
             if path is None:
                 raise QgsProcessingException(
-                    "the Room label raster must be a raster file (the --labels GeoTIFF of a rooms run)")
-            return Named(path, "the Room label raster")
+                    "the Room labels must be a raster file (the --labels GeoTIFF of a rooms run)")
+            return Named(path, "the Room labels")
         return None
 
     def routeInputs(self, parameters, context, plan):  # noqa: N802

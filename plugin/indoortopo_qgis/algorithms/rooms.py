@@ -73,7 +73,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
             self.FURNITURE, "Draw rooms over their furniture",
             defaultValue=True))
         self.addParameter(QgsProcessingParameterEnum(
-            self.SCAN, "Map kind (auto: a plan with unknown space is a robot's scan)",
+            self.SCAN, "Map kind",
             options=[k for k, _ in self.KINDS], defaultValue=0))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.ROOMS, "Rooms", QgsProcessing.TypeVectorPolygon))
