@@ -114,6 +114,8 @@ def test_point_outside_the_plan_is_a_clear_error(plugin, office_tif, ends, tmp_p
 
 
 def test_route_uses_a_given_rooms_layer_or_label_raster(plugin, office_tif, ends, tmp_path):
+    import gc
+
     import numpy as np
     from qgis.core import QgsProcessingException, QgsRasterLayer
 
@@ -132,11 +134,19 @@ def test_route_uses_a_given_rooms_layer_or_label_raster(plugin, office_tif, ends
             "ROUTE": "TEMPORARY_OUTPUT", "SEGMENTS": "TEMPORARY_OUTPUT", "PROFILE": "TEMPORARY_OUTPUT"}
     layer = QgsVectorLayer(f"{gpkg}|layername=rooms", "rooms", "ogr")
     assert layer.isValid()
-    for extra in ({"ROOMS": layer}, {"LABELS": QgsRasterLayer(str(labels), "labels")}):
-        res = processing.run("indoortopo:route", dict(base, **extra))
-        ids = [f["room_id"] for f in res["SEGMENTS"].getFeatures()]
-        assert ids == direct.segments.room_id.tolist()
+    raster = QgsRasterLayer(str(labels), "labels")
     wrong = tmp_path / "wrong.tif"
     tio.write_raster(wrong, np.ones((5, 5), np.uint32), transform=plan.transform, crs=plan.crs)
-    with pytest.raises(QgsProcessingException, match="the Room labels .* has 5 x 5 pixels"):
-        processing.run("indoortopo:route", dict(base, LABELS=QgsRasterLayer(str(wrong), "w")))
+    try:
+        for extra in ({"ROOMS": layer}, {"LABELS": raster}):
+            res = processing.run("indoortopo:route", dict(base, **extra))
+            ids = [f["room_id"] for f in res["SEGMENTS"].getFeatures()]
+            del res
+            assert ids == direct.segments.room_id.tolist()
+        with pytest.raises(QgsProcessingException, match="the Room labels .* has 5 x 5 pixels"):
+            processing.run("indoortopo:route", dict(base, LABELS=str(wrong)))
+    finally:
+        # layers made here are freed while QGIS still runs: freed after exitQgis they crash
+        # it (the failing run gets a path: a layer object held by its traceback did)
+        del layer, raster, extra
+        gc.collect()
