@@ -126,6 +126,18 @@ def test_fdr_alpha_and_p_values_reach_the_toolkit(plugin, brooms, events):
                        dict(base, FDR=True, P_VALUES=1, PERMUTATIONS=99))
 
 
+def test_min_neighbours_reaches_the_toolkit(plugin, brooms, events):
+    alg = QgsApplication.processingRegistry().algorithmById("indoortopo:building_hotspots")
+    assert alg.parameterDefinition("MIN_NEIGHBOURS").defaultValue() == 2
+    base = {"BUILDING": str(bs.building_path()), "EVENTS": events["layer"],
+            "FLOOR_FIELD": "storey", "SEED": SEED, "OUTPUT": "TEMPORARY_OUTPUT", "REPORT": ""}
+    res = processing.run("indoortopo:building_hotspots",
+                         dict(base, MIN_NEIGHBOURS=1, PERMUTATIONS=PERMUTATIONS))
+    direct = _direct(brooms, events, floor_field="storey", min_neighbours=1)
+    assert direct.parameters["min_neighbours"] == 1
+    _compare(res["OUTPUT"], direct)
+
+
 def test_events_from_the_building_file_match_toolkit(plugin, brooms, events, tmp_path):
     page = tmp_path / "building.html"
     res = processing.run("indoortopo:building_hotspots", {

@@ -201,6 +201,36 @@ def test_hotspots_match_toolkit(plugin, plan_layers, events, tmp_path):
     assert "<img" in text and "Getis-Ord" in text
 
 
+def test_min_neighbours_parameter(plugin, plan_layers, events):
+    """MIN_NEIGHBOURS (default 2, as the toolkit) reaches the toolkit; 1 is plain doors."""
+    from qgis.core import QgsApplication
+
+    for alg_id in ("indoortopo:hotspots", "indoortopo:autocorrelation"):
+        d = QgsApplication.processingRegistry().algorithmById(alg_id).parameterDefinition(
+            "MIN_NEIGHBOURS")
+        assert d.defaultValue() == stats.DEFAULT_MIN_NEIGHBOURS == 2
+        assert len(d.description()) + len(" [optional]") <= 54
+    dead_ends = [int(r) for r in plan_layers["rooms"]["room_id"]
+                 if (plan_layers["adjacency"][["room_a", "room_b"]] == r).to_numpy().sum() == 1]
+    assert dead_ends  # the office has rooms with one door, whose neighbourhoods differ
+    zs = {}
+    for k in (1, 3):
+        res = processing.run("indoortopo:hotspots", _params(
+            plan_layers, events, MIN_NEIGHBOURS=k, OUTPUT="TEMPORARY_OUTPUT", REPORT=""))
+        direct = _direct(plan_layers, events, min_neighbours=k)
+        assert direct.parameters["min_neighbours"] == k
+        got = {f["room_id"]: f for f in res["OUTPUT"].getFeatures()}
+        for rid, row in direct.layer.set_index("room_id").iterrows():
+            assert _same(got[rid]["gi_z"], row["gi_z"]) and got[rid]["gi_bin"] == row["gi_bin"]
+        zs[k] = {rid: got[rid]["gi_z"] for rid in dead_ends}
+        auto = processing.run("indoortopo:autocorrelation", {
+            "ROOMS": plan_layers["rooms_path"], "EVENTS": events["layer"],
+            "ADJACENCY": plan_layers["adjacency_path"], "PERMUTATIONS": PERMUTATIONS,
+            "SEED": SEED, "MIN_NEIGHBOURS": k, "OUTPUT": "TEMPORARY_OUTPUT"})
+        assert auto["MORAN_I"] == pytest.approx(direct.global_stats.moran_i, rel=1e-12)
+    assert zs[1] != zs[3]
+
+
 def test_hotspots_style_applied_on_load(plugin, plan_layers, events):
     from indoortopo_qgis.algorithms.hotspots import HotspotsAlgorithm
     from indoortopo_qgis.styles import GI_BINS

@@ -9,13 +9,17 @@ esda.
 
 import math
 import re
+import warnings
 
 import geopandas as gpd
 import numpy as np
+import pandas as pd
 import pytest
 from affine import Affine
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from rasterio import features
-from shapely.geometry import LineString, Point, shape
+from shapely.geometry import LineString, Point, box, shape
 from shapely.ops import unary_union
 
 from indoortopo import cli, io, report, stats, synthetic
@@ -46,6 +50,39 @@ def floor():
         nb[int(a)].add(int(b))
         nb[int(b)].add(int(a))
     return {"rooms": rooms, "adjacency": adjacency}, nb
+
+
+def naive_neighbourhoods(nb, xy, k):
+    """The neighbourhoods of min_neighbours=k, written another way than stats does.
+
+    Hop counts from every room by breadth-first search over the whole graph; a
+    room with 1..k-1 door neighbours takes the other rooms of its component
+    sorted by (doors away, centroid distance) up to the k-th, and every room
+    of the k-th one's order at no greater distance.
+    """
+    out = {}
+    for i in nb:
+        if not nb[i] or len(nb[i]) >= k:
+            out[i] = set(nb[i])
+            continue
+        hops, todo = {i: 0}, [i]
+        for r in todo:
+            for j in nb[r]:
+                if j not in hops:
+                    hops[j] = hops[r] + 1
+                    todo.append(j)
+        key = {j: (h, math.dist(xy[i], xy[j])) for j, h in hops.items() if j != i}
+        ranked = sorted(key, key=key.get)
+        if len(ranked) <= k:
+            out[i] = set(ranked)
+            continue
+        h, d = key[ranked[k - 1]]
+        out[i] = {j for j in ranked if key[j][0] < h or (key[j][0] == h and key[j][1] <= d)}
+    return out
+
+
+def centroids(rooms):
+    return {int(r): (g.centroid.x, g.centroid.y) for r, g in zip(rooms.room_id, rooms.geometry)}
 
 
 def events(rooms, per_room, seed=0):
@@ -117,10 +154,14 @@ def test_one_busy_room_is_hot_with_the_defaults(floor, one_hot, fdr):
     lay = res.layer.set_index("room_id")
     assert lay.loc[hot, "gi_bin"] == 3
     assert hot in res.gi.hot(level=3)
-    # the classes come from the normal p-values, recomputed here without esda
+    # the classes come from the normal p-values, recomputed here without esda, over the
+    # default neighbourhoods (dead-end rooms with the nearest room one door further)
     order = list(res.weights.id_order)
     y = np.array([per[r] for r in order], float)
-    z, p = textbook_gi(y, nb, order)
+    hood = naive_neighbourhoods(nb, centroids(layers["rooms"]), stats.DEFAULT_MIN_NEIGHBOURS)
+    assert {r: set(res.weights.neighbors[r]) for r in order} == hood
+    assert hood[hot] == nb[hot]  # three doors: exactly its door neighbours
+    z, p = textbook_gi(y, hood, order)
     np.testing.assert_allclose(res.gi.z, z, rtol=1e-9)
     np.testing.assert_allclose(res.gi.p_norm, p, rtol=1e-6, atol=1e-300)
     np.testing.assert_allclose(res.gi.p, res.gi.p_norm)
@@ -184,22 +225,127 @@ def test_five_busy_dead_end_rooms(floor):
     ev = events(layers["rooms"], per, seed=3)
     res = stats.hotspots(layers, ev)
     lay = res.layer.set_index("room_id")
-    # with the permutation p-value a busy dead-end room is tested on its corridor only:
-    # the corridor is ordinary, so the 77-event room gets a two-sided p of about 1
-    perm = stats.hotspots(layers, ev, p_values="permutation").layer.set_index("room_id")
-    assert perm.loc[five[-1], "gi_p"] > 0.5 and perm.loc[five[-1], "gi_bin"] == 0
-    # the normal p-value tests room + corridor together: hot at 99 % (the 77-event room) ...
-    assert lay.loc[five[-1], "gi_bin"] == 3 and lay.loc[five[-1], "gi_p"] < 1e-3
-    assert (lay.loc[five[1:], "gi_bin"] >= 2).all()  # 45..77 events: 95 % or more
-    # ... and the same arithmetic by hand for each of them: z = (x + corridor - 2 xbar) /
-    # (s sqrt((2n - 4) / (n - 1)))
-    y = np.array([per[int(r)] for r in res.weights.id_order], float)
+    # with the defaults all five are hot at 95 % or more (and the 77-event room at 99 %)
+    assert (lay.loc[five, "gi_bin"] >= 2).all(), lay.loc[five, ["value", "gi_z", "gi_p"]]
+    assert lay.loc[five[-1], "gi_bin"] == 3
+    # each is tested with its corridor and the nearest room on it, which is busy
+    order = list(res.weights.id_order)
+    y = np.array([per[r] for r in order], float)
+    hood = naive_neighbourhoods(nb, centroids(layers["rooms"]), stats.DEFAULT_MIN_NEIGHBOURS)
+    assert {r: set(res.weights.neighbors[r]) for r in order} == hood
+    for r in five:
+        assert len(nb[r]) == 1 and corridor in hood[r] and len(hood[r]) >= 2
+    assert sum(bool(hood[r] & set(five)) for r in five) >= 4
+    z, p = textbook_gi(y, hood, order)
+    np.testing.assert_allclose(res.gi.z, z, rtol=1e-9)
+    np.testing.assert_allclose(res.gi.p, p, rtol=1e-6, atol=1e-300)
+    # the corridor between them (21 doors) keeps its door neighbours, and is hot too
+    assert hood[corridor] == nb[corridor] and lay.loc[corridor, "gi_bin"] >= 2
+    # plain door contiguity (min_neighbours=1): a dead-end room is tested with its corridor
+    # only, z = (x + corridor - 2 xbar) / (s sqrt((2n - 4) / (n - 1))): the 35-event room
+    # is not hot there
+    plain = stats.hotspots(layers, ev, min_neighbours=1)
+    pl = plain.layer.set_index("room_id")
     n, xbar, s = len(y), y.mean(), y.std()
     for r in five:
-        z = (per[r] + per[corridor] - 2 * xbar) / (s * math.sqrt((2 * n - 4) / (n - 1)))
-        assert lay.loc[r, "gi_z"] == pytest.approx(z, rel=1e-9)
-    # the corridor between them is hot too: its Gi* neighbourhood holds all five
-    assert lay.loc[corridor, "gi_bin"] >= 2
+        zr = (per[r] + per[corridor] - 2 * xbar) / (s * math.sqrt((2 * n - 4) / (n - 1)))
+        assert pl.loc[r, "gi_z"] == pytest.approx(zr, rel=1e-9)
+    assert pl.loc[five[0], "gi_bin"] == 0 and (pl.loc[five[1:], "gi_bin"] >= 2).all()
+    assert plain.parameters["min_neighbours"] == 1 and res.parameters["min_neighbours"] == 2
+    # with the permutation p-value a busy dead-end room is tested on its neighbours only:
+    # under plain doors that is the quiet corridor, so the 77-event room gets p of about 1
+    perm = stats.hotspots(layers, ev, p_values="permutation",
+                          min_neighbours=1).layer.set_index("room_id")
+    assert perm.loc[five[-1], "gi_p"] > 0.5 and perm.loc[five[-1], "gi_bin"] == 0
+
+
+def tiny_floor():
+    """A corridor (1) with three dead-end rooms (2, 3, 4) above it, room 5 behind room 4,
+    and room 6 with no door::
+
+        5
+        4
+      2 3 4          6
+      1 1 1 1 1
+    """
+    rooms = gpd.GeoDataFrame({"room_id": [1, 2, 3, 4, 5, 6]}, geometry=[
+        box(0, 0, 10, 1), box(0, 1.2, 2, 3.2), box(3, 1.2, 5, 3.2), box(6, 1.2, 8, 3.2),
+        box(6, 3.4, 8, 5.4), box(12, 0, 13, 1)], crs=CRS)
+    adjacency = pd.DataFrame({"room_a": [1, 1, 1, 4], "room_b": [2, 3, 4, 5]})
+    return rooms, adjacency
+
+
+@pytest.mark.parametrize("k, expected", [
+    # centroids 1 (5, .5), 2 (1, 2.2), 3 (4, 2.2), 4 (7, 2.2), 5 (7, 4.4)
+    (1, {1: [2, 3, 4], 2: [1], 3: [1], 4: [1, 5], 5: [4], 6: []}),
+    # 2: two doors away are 3 (3 m) and 4 (6 m): 3; 3: 2 and 4 both 3 m away: both;
+    # 4 has two doors; 5: two doors away is the corridor only
+    (2, {1: [2, 3, 4], 2: [1, 3], 3: [1, 2, 4], 4: [1, 5], 5: [1, 4], 6: []}),
+    # 4: 3 (3 m) before 2 (6 m); 5: 1 and 4, then of 2 and 3 (three doors) 3, 3.72 m
+    (3, {1: [2, 3, 4], 2: [1, 3, 4], 3: [1, 2, 4], 4: [1, 3, 5], 5: [1, 3, 4], 6: []}),
+    # 5: every room needs every room it can reach, the corridor too (three doors)
+    (5, {1: [2, 3, 4, 5], 2: [1, 3, 4, 5], 3: [1, 2, 4, 5], 4: [1, 2, 3, 5], 5: [1, 2, 3, 4],
+         6: []}),
+])
+def test_min_neighbours_by_hand_on_a_tiny_floor(k, expected):
+    rooms, adjacency = tiny_floor()
+    before = rooms.copy(), adjacency.copy()
+    with pytest.warns(stats.IslandWarning, match="islands: 6"):
+        w = stats.room_weights(rooms, adjacency=adjacency, transform="b", min_neighbours=k)
+    assert {r: sorted(v) for r, v in w.neighbors.items()} == expected
+    assert w.islands == [6]
+    pd.testing.assert_frame_equal(rooms, before[0])
+    pd.testing.assert_frame_equal(adjacency, before[1])
+    nb = {1: {2, 3, 4}, 2: {1}, 3: {1}, 4: {1, 5}, 5: {4}, 6: set()}  # the door graph
+    assert {r: sorted(v) for r, v in naive_neighbourhoods(nb, centroids(rooms), k).items()} \
+        == expected
+
+
+@pytest.mark.parametrize("bad", [-1, 2.5, "2", True])
+def test_min_neighbours_refused(bad):
+    rooms, adjacency = tiny_floor()
+    with pytest.raises(ArgumentError, match="min_neighbours must be an integer >= 0"):
+        stats.room_weights(rooms, adjacency=adjacency, min_neighbours=bad)
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(3, 14), data=st.data(), k=st.integers(0, 9))
+def test_min_neighbours_invariants(n, data, k):
+    """Every room with a door has at least min(k, rooms it can reach) neighbours, all
+    reachable; rooms with k doors or more keep exactly theirs; stats equals the reference."""
+    pairs = data.draw(st.sets(st.tuples(st.integers(1, n), st.integers(1, n))
+                              .filter(lambda t: t[0] != t[1]), max_size=2 * n))
+    xy = data.draw(st.lists(st.tuples(st.integers(0, 20), st.integers(0, 20)),
+                            min_size=n, max_size=n))
+    rooms = gpd.GeoDataFrame({"room_id": list(range(1, n + 1))},
+                             geometry=[box(x, y, x + 0.5, y + 0.5) for x, y in xy], crs=CRS)
+    adjacency = pd.DataFrame({"room_a": [a for a, _ in pairs], "room_b": [b for _, b in pairs]},
+                             dtype="int64")
+    nb = {r: set() for r in range(1, n + 1)}
+    for a, b in pairs:
+        nb[a].add(b)
+        nb[b].add(a)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", stats.IslandWarning)
+        w = stats.room_weights(rooms, adjacency=adjacency, min_neighbours=k)
+    got = {r: set(v) for r, v in w.neighbors.items()}
+    assert got == naive_neighbourhoods(nb, centroids(rooms), max(k, 1))
+    for r in nb:
+        reach, todo = {r}, [r]
+        for q in todo:
+            for j in nb[q] - reach:
+                reach.add(j)
+                todo.append(j)
+        if not nb[r]:
+            assert got[r] == set()
+            continue
+        assert r not in got[r] and got[r] <= reach
+        assert len(got[r]) >= min(k, len(reach) - 1)
+        if len(nb[r]) >= k:
+            assert got[r] == nb[r]
+        assert nb[r] <= got[r]
+        # weights: binary stays 1, row-standardised sums to 1
+        assert sum(w.weights[r]) == pytest.approx(1.0)
 
 
 def test_report_quotes_the_p_value_its_table_shows(floor, one_hot):

@@ -100,7 +100,7 @@ def test_islands_warned_and_defined():
                              geometry=[box(i, 0, i + 0.9, 1) for i in range(5)], crs=CRS)
     adj = pd.DataFrame({"room_a": [1, 2, 3], "room_b": [2, 3, 4]})
     with pytest.warns(stats.IslandWarning, match=r"1 room\(s\) have no neighbour.*islands: 5"):
-        w = stats.room_weights(rooms, adjacency=adj)
+        w = stats.room_weights(rooms, adjacency=adj, min_neighbours=1)  # plain path 1-2-3-4
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         gi = stats.local_gi([1, 5, 9, 2, 100], w, permutations=99)
@@ -210,7 +210,7 @@ def test_statistics_equal_the_textbook_formulas_by_hand(transform):
     rooms = gpd.GeoDataFrame({"room_id": [1, 2, 3, 4]},
                              geometry=[box(i, 0, i + 0.9, 1) for i in range(4)], crs=CRS)
     adj = pd.DataFrame({"room_a": [1, 2, 3], "room_b": [2, 3, 4]})
-    w = stats.room_weights(rooms, adjacency=adj, transform=transform)
+    w = stats.room_weights(rooms, adjacency=adj, transform=transform, min_neighbours=1)
     gi = stats.local_gi(x, w, permutations=0, p_values="normal")
     lisa = stats.local_moran(x, w, permutations=9)
     glob = stats.global_autocorrelation(x, w, permutations=0)

@@ -145,7 +145,8 @@ def add_parser(subparsers, reading_options):
     h.add_argument("--no-vertical", action="store_true", help="neighbours only through doors on one floor")
     h.add_argument("--weights", default="doors", metavar="doors|walls|knn:K",
                    help="spatial weights (default: doors)")
-    from ._cli_hotspots import add_significance_options
+    from ._cli_hotspots import add_min_neighbours_option, add_significance_options
+    add_min_neighbours_option(h)
     add_significance_options(h)
     h.add_argument("--method", default="merge", help="room method: merge (default) or paper")
     h.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
@@ -298,7 +299,7 @@ def run_hotspots(args, progress):
         provenance["events_file"] = str(args.events)
     result = building_hotspots(rooms, events, field=args.field, floor_field=args.floor_field,
                                vertical=not args.no_vertical, weights=args.weights,
-                               permutations=args.permutations, seed=args.seed, fdr=args.fdr,
+                               min_neighbours=args.min_neighbours, permutations=args.permutations, seed=args.seed, fdr=args.fdr,
                                alpha=args.alpha, p_values=args.p_values, provenance=provenance)
     written = stats.write_hotspots(result, args.output)
     if args.report:

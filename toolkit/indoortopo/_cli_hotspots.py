@@ -6,7 +6,7 @@ import warnings
 
 from .errors import ArgumentError
 
-__all__ = ["add_parser", "add_significance_options"]
+__all__ = ["add_parser", "add_significance_options", "add_min_neighbours_option"]
 
 _EPILOG = """\
 values:
@@ -20,13 +20,17 @@ weights:
             'indoortopo rooms' writes beside 'rooms'; the default)
   walls[:D] rooms whose polygons are at most D map units apart (default 0.5)
   knn:K     the K rooms with the nearest centroids
+  --min-neighbours N (default 2): under doors or walls weights a room with
+  fewer neighbours (a dead-end room, one door) also gets the rooms one more
+  door away, nearest centroid first, until it has N; rooms with N or more
+  doors keep exactly their door neighbours.  0 or 1: plain door contiguity.
 
 significance:
   gi_bin (-3..3) comes from the Gi* z-score and its normal p-value (gi_p =
   gi_pnorm), with --fdr applied to those, as ArcGIS's Hot Spot Analysis does;
   --p-values permutation uses the conditional-permutation p-value instead
-  (gi_p = 2 x gi_psim), which holds each room's own value fixed: a busy room
-  with one door to a quiet corridor is then never significant.  With --fdr
+  (gi_p = 2 x gi_psim), which holds each room's own value fixed and tests its
+  neighbours only.  With --fdr
   and permutation p-values the permutations are chosen so that a room can
   pass (an explicit --permutations too small for that is refused).
 
@@ -60,6 +64,14 @@ def add_significance_options(p):
                    help="significance level for LISA and the interpretation (default 0.05)")
 
 
+def add_min_neighbours_option(p):
+    """--min-neighbours (shared with 'building hotspots')."""
+    p.add_argument("--min-neighbours", type=int, default=None, metavar="N",
+                   help="fewest neighbours of a room under doors/walls weights (default 2): a "
+                        "dead-end room also gets the nearest room one more door away; 0 or 1: "
+                        "plain door contiguity")
+
+
 def add_parser(subparsers, reading_options):
     p = subparsers.add_parser(
         "hotspots", help="room hot spots (Gi*), LISA clusters, Moran's I and Geary's C",
@@ -78,6 +90,7 @@ def add_parser(subparsers, reading_options):
     p.add_argument("--weight-field", metavar="FIELD", help="numeric field of the events: weight of each event")
     p.add_argument("--weights", default="doors", metavar="doors|walls|knn:K",
                    help="neighbours of a room (default: doors)")
+    add_min_neighbours_option(p)
     p.add_argument("--binary", action="store_true",
                    help="binary weights for LISA/Moran/Geary (default: row-standardised)")
     add_significance_options(p)
@@ -128,6 +141,7 @@ def run(args, progress):
         result = stats.hotspots(
             layers, events, field=args.field, weight=args.weight_field, per_area=args.per_area,
             weights=args.weights, transform="b" if args.binary else "r",
+            min_neighbours=args.min_neighbours,
             permutations=args.permutations, seed=args.seed, fdr=args.fdr, alpha=args.alpha,
             p_values=args.p_values, grid=args.grid, provenance=provenance, progress=lambda f, m: progress(0.1 + 0.7 * f, m))
     for w in caught:

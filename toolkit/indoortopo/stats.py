@@ -41,13 +41,18 @@ Conventions
   ``fdr=True`` enough for the best-ranked room to pass the Benjamini-Hochberg
   threshold (:func:`permutations_needed`); an explicit number too small for
   that is refused with the number needed.
-* **Dead-end rooms.** The conditional permutation test of Gi* keeps the
-  room's own value fixed and shuffles only its neighbours, so it asks "are
-  the rooms around this one busy?".  A busy room with one door to a quiet
-  corridor gets ``p_sim`` about 0.5 (two-sided p = 1): its neighbourhood (the
-  corridor) is ordinary.  The normal p-value tests the room and its
-  neighbours together, so the same room is a hot spot when the two of them
-  hold far more than two average rooms.
+* **Dead-end rooms.** Under plain door contiguity a room with one door has
+  a neighbourhood of two (itself and the corridor behind the door), so a
+  quiet corridor dilutes it.  By default (``min_neighbours=2``) a room with
+  fewer than two neighbours under ``doors`` or ``walls`` weights also gets
+  the room with the nearest centroid one more door away (for a dead-end
+  room: the nearest room on its corridor), as ArcGIS's *Generate Spatial
+  Weights Matrix* adds neighbours by centroid proximity to contiguity
+  weights; rooms with two or more doors keep exactly their door neighbours.
+  ``min_neighbours=1`` (or 0) is plain contiguity.  The conditional
+  permutation test of Gi* keeps the room's own value fixed and shuffles only
+  its neighbours, so it asks "are the rooms around this one busy?"; the
+  normal p-value tests the room and its neighbours together.
 * **Gi_Bin** is ``+-3`` / ``+-2`` / ``+-1`` for hot/cold spots with
   ``p <= 0.01`` / ``0.05`` / ``0.10`` (99/95/90 % confidence), 0 otherwise;
   with ``fdr=True`` each level's threshold is the Benjamini-Hochberg cut-off at
@@ -108,6 +113,7 @@ __all__ = [
     "gi_bins",
     "fdr_cutoff",
     "P_VALUES",
+    "DEFAULT_MIN_NEIGHBOURS",
     "permutations_needed",
     "write_hotspots",
     "read_room_layers",
@@ -116,6 +122,9 @@ __all__ = [
 
 #: Kinds of spatial weights between rooms.
 WEIGHTS = ("doors", "walls", "knn")
+
+#: Fewest neighbours of a room under contiguity (doors, walls) weights by default.
+DEFAULT_MIN_NEIGHBOURS = 2
 
 #: p-values behind Gi_Bin and the global interpretation.
 P_VALUES = ("normal", "permutation")
@@ -390,6 +399,51 @@ def _walls_pairs(rooms, ids, distance):
     return pairs
 
 
+def _extend_neighbours(neighbors, min_neighbours, xy):
+    """Neighbours through more doors for rooms with fewer than ``min_neighbours`` neighbours.
+
+    ``neighbors`` maps a room id to its (order-1) neighbour ids and is not
+    modified.  A room with at least one but fewer than ``min_neighbours``
+    neighbours gets the rooms of order 2 (two doors away), then 3, ... until
+    it has ``min_neighbours`` or its connected part of the graph is
+    exhausted.  Of the last order, the rooms with the nearest centroids
+    (``xy``: id -> (x, y)) are taken, as many as needed; rooms at the same
+    distance as the last one taken come too.  Rooms with enough neighbours,
+    and islands, keep theirs.
+    The result is not symmetric: a dead-end room has rooms of its corridor
+    as neighbours, they keep their own doors.
+    """
+    out = {}
+    for i, first in neighbors.items():
+        if not first or len(first) >= min_neighbours:
+            out[i] = sorted(first)
+            continue
+        seen = {i, *first}
+        frontier = set(first)
+        while len(seen) - 1 < min_neighbours and frontier:
+            frontier = {j for f in frontier for j in neighbors[f]} - seen
+            need = min_neighbours - (len(seen) - 1)
+            if len(frontier) > need:
+                d = {j: math.hypot(xy[j][0] - xy[i][0], xy[j][1] - xy[i][1]) for j in frontier}
+                cut = sorted(d.values())[need - 1]
+                frontier = {j for j in frontier if d[j] <= cut}
+            seen |= frontier
+        seen.discard(i)
+        out[i] = sorted(seen)
+    return out
+
+
+def _check_min_neighbours(min_neighbours):
+    """``min_neighbours`` as an int (None: the default), or an ArgumentError."""
+    if min_neighbours is None:
+        return DEFAULT_MIN_NEIGHBOURS
+    if isinstance(min_neighbours, bool) or not isinstance(min_neighbours, (int, np.integer)) \
+            or min_neighbours < 0:
+        raise ArgumentError(f"min_neighbours must be an integer >= 0 (0 or 1: the rooms joined "
+                            f"through a door only), got {min_neighbours!r}")
+    return int(min_neighbours)
+
+
 def _w_from(neighbors, ids, transform):
     with _quiet_libpysal():
         w = W({i: list(neighbors[i]) for i in ids}, {i: [1.0] * len(neighbors[i]) for i in ids},
@@ -409,7 +463,7 @@ def _warn_islands(w, what="room"):
 
 
 def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, transform="r",
-                 id_field="room_id"):
+                 id_field="room_id", min_neighbours=None):
     """Spatial weights between rooms as a libpysal ``W`` keyed by room id.
 
     Parameters
@@ -436,17 +490,39 @@ def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, tr
         Row-standardised (``"r"``, the default) or binary (``"b"``) weights.
     id_field : str
         Room id field.
+    min_neighbours : int, optional
+        Fewest neighbours of a room under ``doors`` and ``walls`` weights
+        (default :data:`DEFAULT_MIN_NEIGHBOURS`, 2).  A room with fewer (a
+        dead-end room with one door) also gets the rooms one more door away,
+        those with the nearest centroids first, until it has that many (or its
+        connected part of the floor is exhausted); see :func:`_extend_neighbours`.
+        Rooms with enough door neighbours keep exactly those.  0 or 1: plain
+        contiguity.  Ignored by ``knn``.  As ArcGIS's *Generate Spatial
+        Weights Matrix* does for contiguity with *Number of Neighbors*, but
+        only through doors.
 
     Returns
     -------
     libpysal.weights.W
         Ids are the room ids, ``id_order`` the order of the room layer.  The
-        inputs are never modified.
+        inputs are never modified.  With ``min_neighbours`` > 1 the weights
+        are not symmetric where a room got extra neighbours (a dead-end room
+        has a room of its corridor as neighbour, not the other way round).
 
     Warns
     -----
     IslandWarning
         When rooms have no neighbour (``W.islands``).
+
+    References
+    ----------
+    .. [1] ArcGIS Pro, warning 000718 (Generate Spatial Weights Matrix, contiguity with a
+       minimum Number of Neighbors: "the nearest noncontiguous neighbors were also used",
+       by feature centroids). https://pro.arcgis.com/en/pro-app/latest/tool-reference/
+       tool-errors-and-warnings/001001-010000/tool-errors-and-warnings-00701-00725-000718.htm
+    .. [2] ArcGIS 10.0, Generate Spatial Weights Matrix: "ensure that all features have at
+       least 1 neighbor (8 neighbors is ideal)".
+       https://help.arcgis.com/en/arcgisdesktop/10.0/help/005p/005p00000020000000.htm
 
     Examples
     --------
@@ -458,10 +534,13 @@ def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, tr
     >>> w.neighbors[2], w.weights[2]
     ([1, 3], [0.5, 0.5])
     >>> room_weights(rooms, method="walls", distance=0.3, transform="b").neighbors[1]
+    [2, 3]
+    >>> room_weights(rooms, method="walls", distance=0.3, min_neighbours=1).neighbors[1]
     [2]
     """
     rooms, layers_adjacency, _ = _rooms_frame(rooms)
     choice(method, WEIGHTS, "method")
+    min_neighbours = _check_min_neighbours(min_neighbours)
     transform = str(transform).lower()
     choice(transform, ("r", "b"), "transform")
     ids = _check_rooms(rooms, id_field)
@@ -486,6 +565,9 @@ def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, tr
             neighbors[a].add(b)
             neighbors[b].add(a)
         neighbors = {i: sorted(v) for i, v in neighbors.items()}
+        if any(0 < len(v) < min_neighbours for v in neighbors.values()):
+            xy = {int(r): (c.x, c.y) for r, c in zip(ids, (g.centroid for g in rooms.geometry))}
+            neighbors = _extend_neighbours(neighbors, min_neighbours, xy)
     w = _w_from(neighbors, [int(i) for i in ids], transform)
     _warn_islands(w)
     return w
@@ -1686,8 +1768,8 @@ def _room_doors(layers, rooms):
 
 
 def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, weights="doors",
-             adjacency=None, distance=0.5, k=4, transform="r", permutations=None, seed=0,
-             fdr=False, alpha=0.05, p_values="normal", grid=None, id_field="room_id",
+             adjacency=None, distance=0.5, k=4, transform="r", min_neighbours=None,
+             permutations=None, seed=0, fdr=False, alpha=0.05, p_values="normal", grid=None, id_field="room_id",
              provenance=None, progress=None):
     """Room hot spots (Gi*), LISA clusters and global autocorrelation in one call.
 
@@ -1701,8 +1783,10 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
         The values, as for :func:`room_values`.
     weights : str
         ``doors``, ``walls[:DISTANCE]`` or ``knn:K`` (:func:`parse_weights`).
-    adjacency, distance, k, transform
-        As for :func:`room_weights` (``distance``/``k`` in ``weights`` win).
+    adjacency, distance, k, transform, min_neighbours
+        As for :func:`room_weights` (``distance``/``k`` in ``weights`` win);
+        ``min_neighbours`` (default 2) gives a dead-end room the nearest room
+        one more door away as a neighbour too, 0 or 1 keeps plain doors.
     permutations : int, optional
         Permutations of every pseudo p-value.  None (the default): 999, or
         with ``fdr`` enough for the best room to pass the FDR threshold (of
@@ -1737,13 +1821,15 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
                             "permutations (999 is usual)")
     alpha = _check_alpha(alpha)
     _check_p_values(p_values)
+    min_neighbours = _check_min_neighbours(min_neighbours)
     if grid is not None and events is None:
         raise ArgumentError("grid comparison counts events: it needs events, not a field")
     prog(0.0, "values per room")
     values = room_values(layers, events, field=field, weight=weight, per_area=per_area,
                          id_field=id_field)
     prog(0.1, f"{spec['method']} weights")
-    w = room_weights(layers, adjacency=adjacency, transform=transform, id_field=id_field, **spec)
+    w = room_weights(layers, adjacency=adjacency, transform=transform, id_field=id_field,
+                     min_neighbours=min_neighbours, **spec)
     if permutations is None:
         n = sum(1 for i in w.id_order if w.neighbors[i])
         try:
@@ -1789,6 +1875,7 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
         "weights_detail": _describe_weights(w),
         "distance": spec["distance"] if spec["method"] == "walls" else None,
         "k": spec["k"] if spec["method"] == "knn" else None,
+        "min_neighbours": None if spec["method"] == "knn" else min_neighbours,
         "transform": str(w.transform).lower(), "permutations": permutations, "seed": seed,
         "fdr": bool(fdr), "alpha": alpha, "p_values": gi.p_values, "grid": grid,
         "esda": esda.__version__, "libpysal": libpysal.__version__,

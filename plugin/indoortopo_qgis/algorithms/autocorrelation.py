@@ -64,7 +64,8 @@ class AutocorrelationAlgorithm(StatsAlgorithm):
                                        id_field=inputs["id_field"])
             feedback.setProgressText(f"{inputs['method']} weights")
             w = stats.room_weights(layers, transform=inputs["transform"],
-                                   id_field=inputs["id_field"], **weights)
+                                   id_field=inputs["id_field"],
+                                   min_neighbours=inputs["min_neighbours"], **weights)
             if feedback.isCanceled():
                 raise QgsProcessingException("Cancelled by the user")
             feedback.setProgress(30.0)

@@ -464,6 +464,7 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
     WEIGHTS = "WEIGHTS"
     DISTANCE = "DISTANCE"
     K = "K"
+    MIN_NEIGHBOURS = "MIN_NEIGHBOURS"
     PERMUTATIONS = "PERMUTATIONS"
     SEED = "SEED"
     ALPHA = "ALPHA"
@@ -533,6 +534,9 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
             QgsProcessingParameterNumber.Double, 0.5, minValue=0.0))
         self.addParameter(QgsProcessingParameterNumber(
             self.K, "K for knn weights", QgsProcessingParameterNumber.Integer, 4, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MIN_NEIGHBOURS, "Minimum neighbours per room (doors/walls)",
+            QgsProcessingParameterNumber.Integer, 2, minValue=0, maxValue=1000))
         from .hotspots import add_significance_parameters
         add_significance_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -627,6 +631,7 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
                 brooms, events, field=field, floor_field=floor_field,
                 vertical=self.parameterAsBoolean(parameters, self.VERTICAL, context),
                 weights=spec, weight=weight, provenance=provenance,
+                min_neighbours=self.parameterAsInt(parameters, self.MIN_NEIGHBOURS, context),
                 **significance_options(self, parameters, context),
                 progress=adapter.progress_callback(feedback, 50.0, 85.0))
         StatsAlgorithm.forwardWarnings(caught, feedback, stats)

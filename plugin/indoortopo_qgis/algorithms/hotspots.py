@@ -92,7 +92,11 @@ _VALUES_HELP = (
     "from the <i>Room adjacency</i> line layer (fields room_a, room_b: the <i>Room adjacency</i> "
     "output of <i>Rooms and doors</i>, or the <i>adjacency</i> layer beside <i>rooms</i> in the "
     "same GeoPackage, which is found automatically); <i>walls</i> - rooms at most <i>Distance</i> "
-    "map units apart; <i>knn</i> - the <i>K</i> rooms with the nearest centroids. LISA, Moran "
+    "map units apart; <i>knn</i> - the <i>K</i> rooms with the nearest centroids. With doors "
+    "or walls weights, a room with fewer than <i>Minimum neighbours per room</i> (default 2; "
+    "a dead-end room, one door) also gets the rooms one more door away, nearest centroid "
+    "first, until it has that many; rooms with more doors keep theirs; 0 or 1: plain "
+    "contiguity. LISA, Moran "
     "and Geary use row-standardised weights unless <i>Binary weights</i> is ticked; Gi* always "
     "uses binary weights including the room itself. Rooms without a neighbour (islands) are "
     "left out and reported.</p>"
@@ -131,6 +135,7 @@ class StatsAlgorithm(IndoorTopoBase):
     WEIGHTS = "WEIGHTS"
     DISTANCE = "DISTANCE"
     K = "K"
+    MIN_NEIGHBOURS = "MIN_NEIGHBOURS"
     ADJACENCY = "ADJACENCY"
     BINARY = "BINARY"
     PERMUTATIONS = "PERMUTATIONS"
@@ -174,6 +179,9 @@ class StatsAlgorithm(IndoorTopoBase):
             QgsProcessingParameterNumber.Double, 0.5, minValue=0.0))
         self.addParameter(QgsProcessingParameterNumber(
             self.K, "K for knn weights", QgsProcessingParameterNumber.Integer, 4, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MIN_NEIGHBOURS, "Minimum neighbours per room (doors/walls)",
+            QgsProcessingParameterNumber.Integer, 2, minValue=0, maxValue=1000))
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.ADJACENCY, "Room adjacency (for doors weights)",
             [QgsProcessing.TypeVectorLine], optional=True))
@@ -263,6 +271,7 @@ class StatsAlgorithm(IndoorTopoBase):
             "id_field": id_field or "room_id", "method": method,
             "distance": self.parameterAsDouble(parameters, self.DISTANCE, context),
             "k": self.parameterAsInt(parameters, self.K, context),
+            "min_neighbours": self.parameterAsInt(parameters, self.MIN_NEIGHBOURS, context),
             "transform": "b" if self.parameterAsBoolean(parameters, self.BINARY, context) else "r",
             "provenance": provenance,
             **significance_options(self, parameters, context, fdr=self.HAS_FDR),
@@ -389,7 +398,8 @@ class HotspotsAlgorithm(StatsAlgorithm):
                 inputs["layers"], inputs["events"], field=inputs["field"],
                 weight=inputs["weight"], per_area=inputs["per_area"],
                 weights=self.weightsSpec(inputs), transform=inputs["transform"],
-                permutations=inputs["permutations"], seed=inputs["seed"], fdr=inputs["fdr"],
+                min_neighbours=inputs["min_neighbours"], permutations=inputs["permutations"],
+                seed=inputs["seed"], fdr=inputs["fdr"],
                 alpha=inputs["alpha"], p_values=inputs["p_values"], grid=grid,
                 id_field=inputs["id_field"],
                 provenance=inputs["provenance"],
