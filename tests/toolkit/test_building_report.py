@@ -120,8 +120,12 @@ def test_report_has_a_section_per_floor_and_one_for_the_building(result, brooms,
         img = mpimg.imread(_bio.BytesIO(base64.b64decode(imgs[0])), format="png")
         assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 500
         rgb = img[..., :3]
-        hot = (rgb[..., 0] > 0.8) & (rgb[..., 1] > 0.35) & (rgb[..., 1] < 0.55) & (rgb[..., 2] < 0.4)
-        assert hot.sum() > 200, floor  # a hot room (Gi_Bin 2, #ed7551) is on the map
+        hot = np.zeros(rgb.shape[:2], bool)
+        for colour in (report.GI_COLOURS[3][0], report.GI_COLOURS[2][0]):
+            c = np.array([int(colour[i:i + 2], 16) / 255 for i in (1, 3, 5)])
+            hot |= np.abs(rgb - c).max(axis=2) < 0.03
+        # a hot room (Gi_Bin 3 or 2) is on the map, not only in the legend (about 160 px each)
+        assert hot.sum() > 1000, floor
     building = sections["building"]
     imgs = _images(building)
     assert len(imgs) == 1  # the Moran scatter plot
@@ -205,16 +209,23 @@ def test_neighbour_pairs_follow_the_weights(result, brooms, events):
     pairs = report.neighbour_pairs(result)
     assert (pairs["room_a"] < pairs["room_b"]).all()
     assert not pairs.duplicated(["room_a", "room_b"]).any()
-    assert 2 * len(pairs) == sum(len(v) for v in result.weights.neighbors.values())
+    # every neighbour link of the weights, once (a dead-end room's extra neighbour is one-way)
+    assert set(zip(pairs["room_a"], pairs["room_b"])) == {
+        (min(i, j), max(i, j)) for i, v in result.weights.neighbors.items() for j in v}
     vert = pairs[pairs["vertical"]]
     got = {tuple(sorted((a, b))) for a, b in zip(vert["room_key_a"], vert["room_key_b"])}
     want = {tuple(sorted((f"{v['floor_a']}:{v['room_a']}", f"{v['floor_b']}:{v['room_b']}")))
             for v in brooms.vertical}
     assert got == want and len(got) == 2
     assert (vert["floor_a"] != vert["floor_b"]).all()
-    flat = building_hotspots(brooms, events, vertical=False, permutations=99, seed=0)
+    # without the connectors, plain doors lose exactly the two vertical pairs (the default
+    # would then give the stair rooms, now dead ends, a neighbour one door further)
+    plain = building_hotspots(brooms, events, permutations=99, seed=0, min_neighbours=1)
+    flat = building_hotspots(brooms, events, vertical=False, permutations=99, seed=0,
+                             min_neighbours=1)
     flat_pairs = report.neighbour_pairs(flat)
-    assert not flat_pairs["vertical"].any() and len(flat_pairs) == len(pairs) - 2
+    assert not flat_pairs["vertical"].any()
+    assert len(flat_pairs) == len(report.neighbour_pairs(plain)) - 2
     text = html.unescape(report.render_building_report(flat))
     assert "off: neighbours only through doors on one floor" in text
     assert "Vertical neighbour pairs" not in text

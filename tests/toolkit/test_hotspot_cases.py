@@ -259,6 +259,34 @@ def test_five_busy_dead_end_rooms(floor):
     assert perm.loc[five[-1], "gi_p"] > 0.5 and perm.loc[five[-1], "gi_bin"] == 0
 
 
+def test_cli_min_neighbours(floor, tmp_path, capsys):
+    layers, _ = floor
+    corridor, five, per = five_busy(floor)
+    ev = events(layers["rooms"], per, seed=3)
+    io.write_layers(tmp_path / "floor.gpkg", {"rooms": layers["rooms"],
+                                              "adjacency": layers["adjacency"]})
+    ev.to_file(tmp_path / "ev.gpkg", driver="GPKG")
+    bins = {}
+    for extra in ([], ["--min-neighbours", "1"]):
+        out = tmp_path / f"hot{len(extra)}.gpkg"
+        assert cli.main(["hotspots", str(tmp_path / "floor.gpkg"), "--events",
+                         str(tmp_path / "ev.gpkg"), *extra, "-o", str(out), "-q"]) == 0
+        lay = gpd.read_file(out, layer="hotspots").set_index("room_id")
+        bins[len(extra)] = lay.loc[five, "gi_bin"].tolist()
+        direct = stats.hotspots(layers, ev, min_neighbours=int(extra[1]) if extra else None)
+        np.testing.assert_allclose(lay.loc[five, "gi_z"],
+                                   direct.layer.set_index("room_id").loc[five, "gi_z"])
+    assert min(bins[0]) >= 2 and bins[2][0] == 0
+    capsys.readouterr()
+    rc = cli.main(["hotspots", str(tmp_path / "floor.gpkg"), "--events", str(tmp_path / "ev.gpkg"),
+                   "--min-neighbours", "-1", "-o", str(tmp_path / "bad.gpkg"), "-q"])
+    assert rc == 2 and "min_neighbours must be an integer >= 0" in capsys.readouterr().err
+    assert not (tmp_path / "bad.gpkg").exists()
+    with pytest.raises(SystemExit):  # 'building hotspots' has the option too (and --help)
+        cli.main(["building", "hotspots", "--help"])
+    assert "--min-neighbours N" in capsys.readouterr().out
+
+
 def tiny_floor():
     """A corridor (1) with three dead-end rooms (2, 3, 4) above it, room 5 behind room 4,
     and room 6 with no door::

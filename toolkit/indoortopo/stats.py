@@ -1503,8 +1503,9 @@ class GlobalAutocorrelation:
             if isinstance(v, float) and v != v:
                 v = None
             d[k] = v
-        d["moran_p"] = self.moran_p
-        d["geary_p"] = self.geary_p
+        for k in ("moran_p", "geary_p"):
+            v = getattr(self, k)
+            d[k] = None if v != v else v
         return d
 
     def table(self):
