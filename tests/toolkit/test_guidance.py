@@ -91,7 +91,10 @@ def test_known_layout_instructions_in_order(layout_job):
              "go through the door", "you have arrived"]
     pos = [text.find(m) for m in marks]
     assert -1 not in pos and pos == sorted(pos), text
-    assert g.instructions[2].text.startswith("Turn right, follow the corridor for ")
+    # the corridor east ends in the corner where it turns south; the one south ends at door B
+    assert g.instructions[1].text.startswith("Turn left and follow the corridor to its end (")
+    assert g.instructions[2].text.startswith("Turn right, follow the corridor to its end (")
+    assert g.instructions[2].text.endswith(") and go through the door.")
 
 
 def test_mirrored_layout_turns_the_other_way():
@@ -395,3 +398,95 @@ def test_doors_on_the_other_side_are_not_counted():
     assert "the destination is the third door on your right" in south.text, south.text
     north = guide(r, r.route(_pt(t, 3.5, 35.5), _pt(t, 71.5, 10.5)), metres_per_pixel=0.1)
     assert "the destination is the second door on your left" in north.text, north.text
+
+
+# --------------------------------------------------------------------------- where the person is
+
+
+@pytest.mark.parametrize("facing, where", [
+    (180, "ahead"), (0, "behind you"), (90, "on your right"), (270, "on your left"),
+    (-90, "on your left"), (540, "ahead")])
+def test_leave_the_room_through_the_door_seen_from_the_facing(layout_job, facing, where):
+    # room A's door is in its south wall, south-east of the start (5, 5)
+    g = guide(layout_job.router, layout_job.route, metres_per_pixel=PIXEL, facing=facing)
+    assert g.instructions[0].text.startswith(f"Leave the room through the door {where} ("), g.text
+    plain = layout_job.guidance.instructions
+    assert [i.text for i in g.instructions[1:]] == [i.text for i in plain[1:]]  # only the start changes
+
+
+def test_facing_in_the_pixel_frame_is_the_image_top():
+    free = known_layout()
+    r = Router(free)  # identity transform: y down, north = the image's top
+    route = r.route(centre(A), centre(B))
+    assert guide(r, route, facing=90).instructions[0].text.startswith(
+        "Leave the room through the door on your right")
+
+
+@pytest.mark.parametrize("facing, lead", [(90, "Follow the corridor"), (270, "Turn around, follow"),
+                                          (0, "Turn right, follow"), (180, "Turn left, follow")])
+def test_a_start_in_the_corridor_turns_from_the_facing(facing, lead):
+    plan = io.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    route = r.route(_pt(t, 3.5, 11.5), _pt(t, 86.5, 35.5))  # east along the corridor
+    g = guide(r, route, metres_per_pixel=0.1, facing=facing)
+    assert g.instructions[0].text.startswith(lead), g.text
+    assert "the destination is the third door on your right" in g.text
+
+
+def test_exit_door_by_distance_without_a_facing():
+    # one room with a door east (near the start) and one south (far): routes through each
+    free = np.zeros((70, 70), bool)
+    free[1:41, 1:41] = True               # the start room
+    free[15:21, 41:43] = True             # east door
+    free[41:43, 5:11] = True              # south door
+    free[1:69, 43:53] = True              # corridor east of the room, running south
+    free[43:53, 1:53] = True              # corridor south of the room
+    r = Router(free)
+    near = guide(r, r.route(centre((18, 36)), centre((3, 48))))
+    assert near.instructions[0].text.startswith("Leave the room through the nearest door"), near.text
+    far = guide(r, r.route(centre((18, 36)), centre((50, 3))))
+    assert far.instructions[0].text.startswith("Leave the room through the second-nearest door"), far.text
+    for bad in (float("nan"), "north", True):
+        with pytest.raises(ArgumentError, match="facing must be a compass bearing in degrees"):
+            guide(r, near and r.route(centre((18, 36)), centre((3, 48))), facing=bad)
+
+
+def test_corridor_end_only_where_the_corridor_ends():
+    plan = io.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    # a side door is no end of the corridor; its place is counted instead
+    side = guide(r, r.route(_pt(t, 3.5, 11.5), _pt(t, 56.5, 35.5)), metres_per_pixel=0.1)
+    assert "to its end" not in side.text and "second door on your right" in side.text, side.text
+    # a T: from the first office east to the corridor's east end, then on into an open room
+    free = _doors_corridor()
+    free[5:17, 127:129] = False  # the corridor's east wall ...
+    free = np.pad(free, ((0, 0), (0, 30)))
+    free[1:45, 130:155] = True   # ... and a room east of it, reached through an opening
+    free[8:14, 127:130] = True
+    plan = io.floorplan_from_array(free, pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    g = guide(r, r.route(_pt(t, 26.5, 35.5), _pt(t, 145.5, 40.5)), metres_per_pixel=0.1)
+    assert "turn right, follow the corridor to its end" in g.text.lower(), g.text
+
+
+def test_cross_the_hall_between_two_offices():
+    # office A - door - an open hall (much wider than the offices) - door - office B
+    free = np.zeros((90, 150), bool)
+    free[1:21, 1:31] = True            # office A
+    free[21:24, 12:20] = True          # its door
+    free[24:88, 1:149] = True          # the hall
+    free[21:24, 130:138] = True        # office B's door
+    free[1:21, 119:149] = True         # office B
+    free[3:19, 33:117] = True          # a third office between them, entered from the hall
+    free[19:24, 70:78] = True
+    plan = io.floorplan_from_array(free, pixel_size=0.1)
+    r = Router(plan)
+    t = plan.transform
+    g = guide(r, r.route(_pt(t, 15.5, 2.5), _pt(t, 134.5, 2.5)), metres_per_pixel=0.1)
+    assert r.rooms.max_height.max() >= 1.5 * np.median(r.rooms.max_height)  # the hall is one
+    text = g.text.lower()
+    assert text.startswith("1. leave the room through the door") and "cross the hall" in text, g.text
+    assert sum(i.length for i in g.instructions) == pytest.approx(g.length, rel=0.01)

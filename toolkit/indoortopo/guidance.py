@@ -318,6 +318,8 @@ class _Stretch:
     level: int = -1      # level of the cut at the start
     door_start: int = -1  # vertex where the door begins (if door)
     via: int = 0         # waypoint number at the start (1-based), 0: none
+    end: bool = False    # a corridor stretch that runs to the corridor's end
+    opening: str = ""    # first stretch: "the door on your left" (leave) or "turn left" (facing)
 
 
 def _split_at_waypoints(router, route, fine):
@@ -337,8 +339,8 @@ def _split_at_waypoints(router, route, fine):
                 tail_kind = "arrive" if st.kind == "arrive" else st.region
                 if st.kind == "door" and st.door and not door_first:
                     tail_kind = "door"
-                head = replace(st, stop=w, door=door_first, kind=head_kind)
-                tail = replace(st, start=w, door=st.door and not door_first, turn=False,
+                head = replace(st, stop=w, door=door_first, kind=head_kind, end=False)
+                tail = replace(st, start=w, door=st.door and not door_first, turn=False, opening="",
                                kind=tail_kind,
                                angle=geo.angle(w), level=-1, via=k,
                                door_start=st.door_start if not door_first else -1)
@@ -400,7 +402,55 @@ def _fine(router, route, segs, hall_height):
                 st.level = int(route.heights[prev.door_start:prev.stop + 1].min())
             else:
                 st.level = int(route.heights[st.start])
+    for i, st in enumerate(stretches[:-1]):
+        if st.region == "corridor":
+            st.end = _corridor_end(router, route, st)
     return stretches
+
+
+def _corridor_end(router, route, st):
+    """True when corridor stretch ``st`` runs to the end of its corridor.
+
+    The stretch's axis runs from its first vertex to the vertex where it
+    ends (for a stretch that ends with a door: where the route turns into
+    the door, ``max_height`` vertices before it).  A ray from that vertex
+    along the axis, through free pixels of the corridor's room, meets the
+    end wall (or the corridor's mouth) within twice the corridor's largest
+    height plus two pixels: the corridor ends there.  A door taken to one
+    side (more than half the corridor's height off the axis) is no end: it
+    is counted by :func:`_door_landmark` instead.
+    """
+    rc = route.pixels
+    a = st.start
+    e = st.door_start if st.door and st.door_start >= 0 else st.stop
+    if e - a < 4:
+        return False
+    hmax = float(route.heights[a:e + 1].max())
+    cut = max(a + 2, e - int(hmax)) if st.door else e
+    labels = router.rooms.labels
+    cid = int(labels[rc[(a + cut) // 2, 0], rc[(a + cut) // 2, 1]])
+    if cid <= 0:
+        return False
+    p0 = rc[a].astype(np.float64) + 0.5
+    p = rc[cut].astype(np.float64) + 0.5
+    u = p - p0
+    norm = math.hypot(*u)
+    if norm < 2:
+        return False
+    u /= norm
+    if st.door:  # the door must be ahead, not to one side
+        entry = rc[min(e + 1, rc.shape[0] - 1)].astype(np.float64) + 0.5
+        rel = entry - p
+        if abs(u[0] * rel[1] - u[1] * rel[0]) >= 0.5 * hmax:
+            return False
+    free = router.pyramid.free
+    rows, cols = labels.shape
+    limit = int(2 * hmax + 2)
+    for t in range(1, limit + 1):
+        r, c = int(p[0] + t * u[0]), int(p[1] + t * u[1])
+        if not (0 <= r < rows and 0 <= c < cols) or not free[r, c] or labels[r, c] != cid:
+            return True
+    return False
 
 
 def _merge(fine, d, min_len):
@@ -425,12 +475,12 @@ def _merge(fine, d, min_len):
             same = (st.region == prev.region and not prev.door
                     and _direction(st.angle) == "straight")
             if st.kind == "arrive" and (short or same):  # the last few steps, or more of the same
-                prev.stop = st.stop
+                prev.stop, prev.end = st.stop, st.end
                 if prev.kind != "leave":
                     prev.kind = "arrive"
                 continue
             if same or (short and not prev.door):
-                prev.stop, prev.door = st.stop, st.door
+                prev.stop, prev.door, prev.end = st.stop, st.door, st.end
                 if st.door:
                     prev.door_start = st.door_start
                 continue
@@ -438,7 +488,7 @@ def _merge(fine, d, min_len):
                 pending = st
                 continue
             if short and not st.door:  # a few steps past the door to a waypoint
-                prev.stop = st.stop
+                prev.stop, prev.end = st.stop, st.end
                 continue
         out.append(st)
     if len(out) > 1 and d[out[0].stop] - d[out[0].start] < min_len and not out[1].via:
@@ -446,6 +496,8 @@ def _merge(fine, d, min_len):
         nxt.start, nxt.angle, nxt.level = out[0].start, 0.0, -1
         if out[0].kind == "leave":
             nxt.kind = "leave" if nxt.kind != "arrive" else nxt.kind
+        if out[0].kind != "leave" or nxt.kind == "leave":
+            nxt.opening = out[0].opening
         out = out[1:]
     return out
 
@@ -498,6 +550,62 @@ def _door_landmark(router, route, st):
     return rank, ("left" if side > 0 else "right")
 
 
+def _side(angle, behind="behind you"):
+    """Where a heading ``angle`` (degrees, left positive) off the facing lies."""
+    if abs(angle) <= 45:
+        return "ahead"
+    if abs(angle) >= 135:
+        return behind
+    return "on your left" if angle > 0 else "on your right"
+
+
+def _opening(router, route, st, facing):
+    """How the first stretch starts from where the person is.
+
+    For a stretch that leaves the start room through a door: ``"the door
+    ahead"`` / ``"the door on your left"`` / ``"the door behind you"`` when
+    ``facing`` (compass bearing in degrees, clockwise from the map's north,
+    the image's top on plans without georeferencing) is known, else
+    ``"the nearest door"`` / ``"the second-nearest door"`` when the start
+    room has several doors, else ``""`` (just "the door").  For any other
+    first stretch, with ``facing`` known: ``"turn left"``, ``"turn
+    right"``, ``"turn around"`` or ``""`` (ahead).
+    """
+    geo = _Geometry(router, route)
+    p0 = geo.xy[0]
+    if st.kind == "leave" and st.door and st.door_start >= 0:
+        mid = (st.door_start + st.stop) // 2
+        if facing is not None:
+            return "the door " + _side(_bearing_angle(facing, geo.xy[mid] - p0))
+        rooms, rc = router.rooms, route.pixels
+        rid = int(rooms.labels[rc[0, 0], rc[0, 1]])
+        doors = rooms.doors
+        if rid <= 0 or doors.count < 2:
+            return ""
+        mine = np.flatnonzero((doors.room_a == rid) | (doors.room_b == rid))
+        if mine.size < 2:
+            return ""
+        centres = doors.center[mine]
+        taken = int(np.argmin(np.hypot(*(centres - (rc[mid] + 0.5)).T)))
+        far = np.hypot(*(centres - (rc[0] + 0.5)).T)
+        rank = int(np.count_nonzero(far < far[taken]))
+        return "the nearest door" if rank == 0 else f"the {_ordinal(rank + 1)}-nearest door"
+    if facing is None:
+        return ""
+    ahead = geo.at(geo.window(0)) - p0
+    if not np.any(ahead):
+        return ""
+    side = _side(_bearing_angle(facing, ahead), behind="around")
+    return {"ahead": "", "around": "turn around"}.get(side, side.replace("on your ", "turn "))
+
+
+def _bearing_angle(facing, v):
+    """Signed angle (degrees, left positive) from compass bearing ``facing`` to vector ``v`` (y up)."""
+    b = math.radians(facing)
+    f = (math.sin(b), math.cos(b))
+    return math.degrees(math.atan2(f[0] * v[1] - f[1] * v[0], f[0] * v[0] + f[1] * v[1]))
+
+
 def _ordinal(n):
     return _ORDINALS[n - 1] if 1 <= n <= len(_ORDINALS) else f"{n}th"
 
@@ -522,10 +630,12 @@ _WHERE = {"corridor": "the corridor", "hall": "the hall", "room": "the room"}
 def _clause(st, *, first, last, dist):
     """Clause of one stretch; ``dist`` is a distance string or None (merged step)."""
     turn = "" if first or _direction(st.angle) == "straight" else f"turn {_direction(st.angle)}"
+    if first and st.kind != "leave":
+        turn = st.opening
     if st.kind == "leave":
         main = "leave the room"
         if st.door:
-            main += " through the door"
+            main += f" through {st.opening or 'the door'}"
         if dist:
             main += f" ({dist})"
         return main
@@ -543,10 +653,12 @@ def _clause(st, *, first, last, dist):
         return " and ".join(p for p in parts if p) + (f" ({dist})" if dist else "")
     verb = {"corridor": "follow the corridor", "hall": "cross the hall",
             "room": "walk through the room"}[st.region]
-    if st.kind == "turn" and not dist and turn:  # inside a merged step: the turn says enough
+    if st.end:
+        verb = "follow the corridor to its end"
+    elif st.kind == "turn" and not dist and turn:  # inside a merged step: the turn says enough
         verb = ""
     if dist:
-        verb += f" for {dist}" if st.region == "corridor" else f" ({dist})"
+        verb += f" for {dist}" if st.region == "corridor" and not st.end else f" ({dist})"
     parts = [p for p in (turn, verb) if p]
     if st.door and not last:
         parts.append("go through the door")
@@ -565,7 +677,7 @@ def _sentence(members, *, first, last, length, unit):
                    for j, m in enumerate(members)]
         if n > 3:
             inner = members[1:-1]
-            doors = sum(m.door for m in inner) + members[0].door
+            doors = sum(m.door for m in inner)  # the first clause names its own door
             dirs = [_direction(m.angle) for m in inner if _direction(m.angle) != "straight"]
             bits = []
             if dirs:  # every turn with its direction
@@ -573,7 +685,7 @@ def _sentence(members, *, first, last, length, unit):
             if doors:
                 bits.append(f"go through {doors} door{'s' * (doors > 1)}")
             middle = " and ".join(bits) if bits else "go on"
-            clauses = [clauses[0].replace(" through the door", ""), middle, clauses[-1]]
+            clauses = [clauses[0], middle, clauses[-1]]
         text = ", ".join(clauses[:-1]) + ", then " + clauses[-1] + f" ({dist} in all)"
     if last:
         text += "; you have arrived"
@@ -592,7 +704,8 @@ def _units(router, metres_per_pixel):
     return "m", float(metres_per_pixel) / router.pixel_size
 
 
-def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=None):
+def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=None,
+          facing=None):
     """Turn-by-turn instructions for ``route``, at most ``max_instructions`` of them.
 
     Parameters
@@ -607,6 +720,14 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     metres_per_pixel : float, optional
         Metres per pixel side (e.g. ``plan.metres_per_pixel``); without it
         distances are in map units (``"px"`` on plans in pixel units).
+    facing : float, optional
+        The direction the person faces at the start, as a compass bearing
+        in degrees (0 = the map's north, 90 = east; on plans without
+        georeferencing 0 is the image's top).  The first instruction then
+        starts from there: "Leave the room through the door on your left",
+        "Turn around and follow the corridor ...".  Without it the exit
+        door of a room with several doors is named by distance ("the
+        nearest door").
 
     Returns
     -------
@@ -644,6 +765,12 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         if isinstance(metres_per_pixel, bool) or not isinstance(metres_per_pixel, (int, float, np.number)) \
                 or not math.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
             raise ArgumentError(f"metres_per_pixel must be a number > 0, got {metres_per_pixel!r}")
+    if facing is not None:
+        if isinstance(facing, bool) or not isinstance(facing, (int, float, np.number)) \
+                or not math.isfinite(facing):
+            raise ArgumentError(f"facing must be a compass bearing in degrees (0 = north, 90 = east), "
+                                f"got {facing!r}")
+        facing = float(facing) % 360.0
     n_max = int(max_instructions)
     segs = router.segments(route) if segments is None else segments
     rooms = router.rooms
@@ -660,6 +787,7 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         landmark = _door_landmark(router, route, fine[-2])
         if landmark is not None:
             landmark = landmark + (fine[-2].door_start,)
+    fine[0].opening = _opening(router, route, fine[0], facing)
     fine = _merge(_split_at_waypoints(router, route, fine), d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
