@@ -33,7 +33,8 @@ _jit = nb.njit(cache=True, nogil=True)
 
 @_jit
 def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner_cutting,
-           pm, lab, cm, allow, other, other_default, dist, parent, head, pool_node, pool_next):
+           pm, lab, cm, allow, other, other_default, hsrc, hstep, dist, parent, head, pool_node,
+           pool_next):
     """Bucket Dijkstra from ``src`` with optional penalties and a distance bound.
 
     Parameters
@@ -62,6 +63,12 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
         ``v`` is pruned when its distance plus a lower bound of ``v``'s
         opposite distance (``-other[v]`` if settled there, else
         ``other_default``) exceeds ``bound``.  Empty: no pruning.
+    hsrc, hstep : int, float64 (3,) or (0,)
+        A second lower bound of the opposite distance: the octile distance
+        from ``v`` to pixel ``hsrc`` with steps ``hstep = (row step, column
+        step, diagonal step)`` (exact on an empty grid, so a lower bound of
+        the plain-weighted distance); the larger of the two bounds prunes.
+        Empty: none.
 
     Returns
     -------
@@ -80,6 +87,9 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
     use_lab = lab.shape[0] > 0
     use_allow = allow.shape[0] > 0
     use_other = other.shape[0] > 0
+    use_h = hstep.shape[0] > 0
+    hr = hsrc // width
+    hc = hsrc % width
     lo = src
     hi = src
     settled = 0
@@ -127,9 +137,18 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
             if nd < dist[v]:
                 if use_allow and allow[v] == 0:
                     continue
-                if use_other:
-                    o = other[v]
-                    lb = -o if (o <= 0.0 and o != -np.inf) else other_default
+                if use_other or use_h:
+                    lb = 0.0
+                    if use_other:
+                        o = other[v]
+                        lb = -o if (o <= 0.0 and o != -np.inf) else other_default
+                    if use_h:
+                        dr = abs(v // width - hr)
+                        dc = abs(v % width - hc)
+                        m = min(dr, dc)
+                        lh = m * hstep[2] + (dr - m) * hstep[0] + (dc - m) * hstep[1]
+                        if lh > lb:
+                            lb = lh
                     if nd + lb > bound:
                         continue
                 if dist[v] == np.inf:

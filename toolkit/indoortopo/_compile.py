@@ -89,7 +89,7 @@ KERNELS = {
     "_alternatives_kernels": {
         "search": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, float64, float64, int64,"
                   " boolean, float64[::1], int32[::1], float64[::1], uint8[::1], float64[::1], float64,"
-                  " float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
+                  " int64, float64[::1], float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
         "path_cost": "(int32[::1], float64[:, ::1], int64, int64[::1])",
         "plateaus": "(float64[::1], uint8[::1], float64[::1], uint8[::1], int64, int64, int64, float64,"
                     " int64, int64)",

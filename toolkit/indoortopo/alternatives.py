@@ -396,7 +396,7 @@ class _Workspace:
 
     def run(self, tree, wtab, delta, src, dst, *, factor=0.0, bound=math.inf, max_factor=1.0,
             pm=None, lab=None, cm=None, allow=None, other=None, other_default=math.inf,
-            keep=False):
+            hsrc=-1, hstep=None, keep=False):
         """One search; returns (found, lo, hi, settled, goal_dist). ``keep``: leave dist/parent set."""
         r = self.router
         empty_f = np.empty(0, np.float64)
@@ -413,6 +413,7 @@ class _Workspace:
                     empty_i if lab is None else lab, empty_f if cm is None else cm,
                     self.no_allow if allow is None else allow,
                     empty_f if other is None else other, other_default,
+                    int(hsrc), empty_f if hstep is None else hstep,
                     t[0], t[1], self.head, t[2], t[3])
             except BaseException:  # pragma: no cover - e.g. KeyboardInterrupt
                 _rk.reset(t[0], self.head, 0, t[0].shape[0] - 1)
@@ -982,20 +983,38 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
     wtab, delta = ws.wtab(weighting)
     searches = 1
     flo, fhi, d = phase1
-    if wtab is not r._wtab:  # the trees need the optimal cost in their own weighting
-        ws.release(0, flo, fhi)
-        _, flo, fhi, s1, d = ws.run(0, wtab, delta, q.src, q.dst, keep=True)
-        q.settled += s1
-        searches += 1
-    ws.range0 = (flo, fhi)
     prog(0.2, "backward tree")
-    blo, bhi, limit, _ = _corridor(q, wtab, delta, (flo, fhi, d), bound)
+    if weighting != "plain" or r.weighting == "plain":
+        if wtab is not r._wtab:  # the trees need the optimal cost in their own weighting
+            ws.release(0, flo, fhi)
+            _, flo, fhi, s1, d = ws.run(0, wtab, delta, q.src, q.dst, keep=True)
+            ws.range0 = (flo, fhi)
+            q.settled += s1
+            searches += 1
+        blo, bhi, limit, _ = _corridor(q, wtab, delta, (flo, fhi, d), bound)
+        fwd_prune = dict(allow=ws.allow)
+    else:
+        # plain weights: the backward tree is pruned by the octile distance to the start (a
+        # lower bound of the plain forward distance) instead of a plain forward search to the
+        # goal, and stops at bound x the start's distance (the plain optimal cost); the bound
+        # until then is the plain cost of the optimal route
+        ws.release(0, flo, fhi)
+        ws.range0 = (0, -1)
+        sl = r.step_length
+        hstep = np.array([sl[0], sl[2], sl[1]], np.float64) * (1.0 - 1e-12)
+        upper = float(_ak.path_cost(r._hp, wtab, r._width, pool[0].path)[-1])
+        _, blo, bhi, s2, d = ws.run(1, wtab, delta, q.dst, q.src, factor=bound * (1 + _TIE),
+                                    bound=bound * upper * (1 + _TIE), hsrc=q.src, hstep=hstep,
+                                    keep=True)
+        q.settled += s2
+        limit = bound * d * (1 + _TIE)
+        fwd_prune = dict(other=ws.tree(1)[0])  # the backward tree is exact where the forward one must be
     allow = ws.allow
     try:
         prog(0.4, "forward tree")
-        ws.release(0, flo, fhi)
+        ws.release(0, *ws.range0)
         ws.range0 = (0, -1)
-        _, flo, fhi, s3, _ = ws.run(0, wtab, delta, q.src, -1, bound=limit, allow=allow, keep=True)
+        _, flo, fhi, s3, _ = ws.run(0, wtab, delta, q.src, -1, bound=limit, keep=True, **fwd_prune)
         ws.range0 = (flo, fhi)
         q.settled += s3
         searches += 2
