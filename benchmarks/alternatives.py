@@ -175,22 +175,32 @@ def corridor_plans():
     for r in range(8, 36, 9):
         for c in range(10, 75, 10):
             hall[r:r + 2, c:c + 2] = False
+    n, block, corridor = 3, 6, 3  # the 3 x 3 block grid of the tests: 2 classes within 1.25
+    side = n * block + (n + 1) * corridor
+    grid = np.zeros((side + 2, side + 2), bool)
+    grid[1:-1, 1:-1] = True
+    for i in range(n):
+        for j in range(n):
+            r0, c0 = 1 + corridor + i * (block + corridor), 1 + corridor + j * (block + corridor)
+            grid[r0:r0 + block, c0:c0 + block] = False
     cases = [("two open corridors", synthetic.corridor_loop(n_corridors=2).free, 2),
              ("two corridors, doors", synthetic.corridor_loop(n_corridors=2, door=2).free, 2),
              ("one open corridor", synthetic.corridor_loop(n_corridors=1).free, 1),
              ("one corridor, doors", synthetic.corridor_loop(n_corridors=1, door=2).free, 1)]
     print("Corridor plans (K = 3, default distinct rooms+homotopy): routes found / expected, "
-          "shortest-path searches")
-    print(f"{'plan':<22} " + " ".join(f"{m:>17}" for m in METHODS))
+          "shortest-path searches (per route found)")
+    print(f"{'plan':<22} " + " ".join(f"{m:>21}" for m in METHODS))
     ends = ((12.5, 17.5), (75.5, 17.5))
-    for name, free, want in cases + [("pillared hall", hall, 1)]:
+    mid = 16.5
+    for name, free, want in cases + [("pillared hall", hall, 1), ("3x3 block grid", grid, 2)]:
         router = Router(free)
-        pts = ((3.5, 20.5), (78.5, 20.5)) if name == "pillared hall" else ends
+        pts = {"pillared hall": ((3.5, 20.5), (78.5, 20.5)),
+               "3x3 block grid": ((2.5, mid), (side - 2.5, mid))}.get(name, ends)
         cells = []
         for m in METHODS:
             a = alternatives(router, *pts, k=3, method=m)
-            cells.append(f"{a.count}/{want}, {a.searches} srch")
-        print(f"{name:<22} " + " ".join(f"{c:>17}" for c in cells))
+            cells.append(f"{a.count}/{want}, {a.searches} srch ({a.searches / a.count:.1f})")
+        print(f"{name:<22} " + " ".join(f"{c:>21}" for c in cells))
     print()
 
 

@@ -74,6 +74,22 @@ def test_single_step_and_no_map(plugin, office_tif, ends):
     assert res["TEXT"].startswith("1. Go to the destination (")
 
 
+def test_facing_starts_from_the_person(plugin, office_tif, ends):
+    a, b = ends
+    params = {"INPUT": str(office_tif), "START": f"{a[0]},{a[1]} [{CRS}]",
+              "GOAL": f"{b[0]},{b[1]} [{CRS}]", "MAX_INSTRUCTIONS": 5, "STEPS": "TEMPORARY_OUTPUT"}
+    plan = tio.read_floorplan(office_tif)
+    for facing in (0.0, 90.0, 180.0, 270.0):
+        res = processing.run("indoortopo:guidance", {**params, "FACING": facing})
+        direct = guidance_job(plan, a, b, max_instructions=5, facing=facing).guidance
+        assert res["TEXT"] == direct.text
+    unset = processing.run("indoortopo:guidance", params)
+    assert unset["TEXT"] == guidance_job(plan, a, b, max_instructions=5).guidance.text
+    texts = {processing.run("indoortopo:guidance", {**params, "FACING": f})["TEXT"].splitlines()[0]
+             for f in (0.0, 90.0, 180.0, 270.0)}
+    assert len(texts) >= 3  # the first step depends on where the person faces
+
+
 def test_point_outside_is_a_clear_error(plugin, office_tif, ends, tmp_path):
     a, _ = ends
     with pytest.raises(QgsProcessingException, match=r"goal .* is outside the plan"):

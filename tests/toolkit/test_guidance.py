@@ -490,3 +490,13 @@ def test_cross_the_hall_between_two_offices():
     text = g.text.lower()
     assert text.startswith("1. leave the room through the door") and "cross the hall" in text, g.text
     assert sum(i.length for i in g.instructions) == pytest.approx(g.length, rel=0.01)
+
+
+def test_cli_facing(layout_tif, tmp_path, capsys):
+    path, (a, b) = layout_tif
+    base = ["guide", str(path), "--from", str(a[0]), str(a[1]), "--to", str(b[0]), str(b[1]),
+            "-o", str(tmp_path / "s.gpkg"), "-q"]
+    assert main(base + ["--facing", "90"]) == 0  # east: room A's door (south) is on the right
+    assert capsys.readouterr().out.startswith("1. Leave the room through the door on your right (")
+    assert main(base + ["--facing", "nan"]) == 2
+    assert "facing must be a compass bearing in degrees" in capsys.readouterr().err

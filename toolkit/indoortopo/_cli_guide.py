@@ -18,6 +18,13 @@ how many instructions:
   narrow doors split it first, then wide openings and turns.  With
   --max-instructions 1 the answer is a single 'go to' step.
 
+where the person is:
+  --facing DEG (compass bearing, 0 = north, 90 = east) makes the first
+  instruction start from the person's view: 'Leave the room through the
+  door on your left', 'Turn around and follow the corridor ...'.  Without
+  it a room with several doors names the exit by distance ('the nearest
+  door').
+
 outputs:
   -o STEPS.gpkg writes layer 'steps' (step, kind, direction, length, unit,
   doors, turns, text; one line per instruction, in order) and layer 'route';
@@ -44,6 +51,10 @@ def add_parser(subparsers, reading_options):
                    help="largest number of instructions (default 5)")
     p.add_argument("--weighting", default="height", choices=("height", "plain", "blend"),
                    help="edge weights of the route (default: height)")
+    p.add_argument("--facing", type=float, metavar="DEG",
+                   help="compass bearing the person faces at the start (0 = north, 90 = east; the "
+                        "image's top on plans without a CRS): the first instruction starts from "
+                        "there ('leave the room through the door on your left')")
     p.add_argument("--snap-tolerance", type=float, metavar="D",
                    help="largest distance (map units) a point in a wall is moved (default 5 pixels)")
     p.add_argument("-o", "--output", required=True, metavar="STEPS.gpkg",
@@ -76,7 +87,8 @@ def run(args, progress):
     plan = _read(args)
     result = guidance_job(plan, start, goal, via=via, max_instructions=args.max_instructions,
                           weighting=args.weighting, snap_tolerance=args.snap_tolerance,
-                          rooms=rooms, room_options=room_options, progress=progress)
+                          rooms=rooms, room_options=room_options, facing=args.facing,
+                          progress=progress)
     g = result.guidance
     # everything is computed (and the map rendered) before the first file is written
     image = render_map(result.router, result.route, g, fmt=fmt) if fmt else None

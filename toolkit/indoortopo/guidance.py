@@ -697,6 +697,14 @@ def _sentence(members, *, first, last, length, unit):
 # ---------------------------------------------------------------------------
 
 
+def _check_facing(facing):
+    if isinstance(facing, (bool, np.bool_)) or not isinstance(facing, (int, float, np.number)) \
+            or not math.isfinite(facing):
+        raise ArgumentError(f"facing must be a compass bearing in degrees (0 = north, 90 = east), "
+                            f"got {facing!r}")
+    return float(facing) % 360.0
+
+
 def _units(router, metres_per_pixel):
     if metres_per_pixel is None:
         unit = "px" if router.transform.is_identity and router.crs is None else "map units"
@@ -766,11 +774,7 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
                 or not math.isfinite(metres_per_pixel) or metres_per_pixel <= 0:
             raise ArgumentError(f"metres_per_pixel must be a number > 0, got {metres_per_pixel!r}")
     if facing is not None:
-        if isinstance(facing, bool) or not isinstance(facing, (int, float, np.number)) \
-                or not math.isfinite(facing):
-            raise ArgumentError(f"facing must be a compass bearing in degrees (0 = north, 90 = east), "
-                                f"got {facing!r}")
-        facing = float(facing) % 360.0
+        facing = _check_facing(facing)
     n_max = int(max_instructions)
     segs = router.segments(route) if segments is None else segments
     rooms = router.rooms
@@ -1041,7 +1045,7 @@ def _write_bytes(p, fmt, data):
 
 def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="height", blend=0.5,
                  corner_cutting=False, snap_tolerance=None, rooms=None, room_options=None,
-                 progress=None):
+                 facing=None, progress=None):
     """Route, instructions and layers on a plan, as the CLI and QGIS run it.
 
     Parameters
@@ -1053,6 +1057,8 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     max_instructions : int
     weighting, blend, corner_cutting, snap_tolerance, rooms, room_options
         As for :class:`~indoortopo.routing.Router`.
+    facing : float, optional
+        Compass bearing (degrees) the person faces at the start, see :func:`guide`.
     progress : callable, optional
         ``progress(fraction, message)``; return False to cancel.
 
@@ -1071,6 +1077,8 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     >>> print(r.guidance.text, end="")
     1. Go to the destination (4.5 m through 1 door); you have arrived.
     """
+    if facing is not None:  # checked before the plan is segmented
+        _check_facing(facing)
     router, prog = _job_router(plan, progress, weighting=weighting, blend=blend,
                                corner_cutting=corner_cutting, snap_tolerance=snap_tolerance,
                                rooms=rooms, room_options=room_options)
@@ -1080,7 +1088,7 @@ def guidance_job(plan, start, goal, *, via=(), max_instructions=5, weighting="he
     segs = router.segments(route)
     prog(0.8, "instructions")
     g = guide(router, route, max_instructions=max_instructions, segments=segs,
-              metres_per_pixel=plan.metres_per_pixel)
+              metres_per_pixel=plan.metres_per_pixel, facing=facing)
     layers = {"steps": guidance_layer(g, route, transform=plan.transform, crs=plan.crs),
               "route": route_layer(route, transform=plan.transform, crs=plan.crs)}
     prog(1.0, f"{g.count} instructions for a route of {_dist(g.length, g.unit)}")

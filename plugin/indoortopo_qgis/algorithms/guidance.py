@@ -17,6 +17,7 @@ __all__ = ["GuidanceAlgorithm"]
 
 class GuidanceAlgorithm(RouteInputs):
     MAX_INSTRUCTIONS = "MAX_INSTRUCTIONS"
+    FACING = "FACING"
     STEPS = "STEPS"
     MAP = "MAP"
     TEXT = "TEXT"
@@ -32,7 +33,9 @@ class GuidanceAlgorithm(RouteInputs):
         "left/right, arrive. The contraction pyramid chooses the level of detail: narrow doors "
         "split the route first, then wide openings and turns; with 1 the answer is a single "
         "'go to' step. Turn directions come from the route's heading over a window of twice "
-        "the local clearance, so the pixel staircase is ignored.</p>"
+        "the local clearance, so the pixel staircase is ignored. <i>Facing at the start</i> "
+        "(a compass bearing in degrees) makes the first step start from the person's view: "
+        "'leave the room through the door on your left'.</p>"
         "<p><b>Instruction segments</b>: one line per step, in order, with step, kind, "
         "direction, length (metres when the plan's units are known), unit, doors, turns and "
         "the sentence (text). <b>Schematic map</b>: a PNG or SVG of the plan with the rooms the "
@@ -45,6 +48,10 @@ class GuidanceAlgorithm(RouteInputs):
         self.addParameter(QgsProcessingParameterNumber(
             self.MAX_INSTRUCTIONS, "Maximum instructions", QgsProcessingParameterNumber.Integer,
             5, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.FACING, "Facing at the start (bearing, 0 = north)",
+            QgsProcessingParameterNumber.Double, None, optional=True, minValue=-360.0,
+            maxValue=360.0))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.STEPS, "Instruction segments", QgsProcessing.TypeVectorLine))
         self.addParameter(QgsProcessingParameterFileDestination(
@@ -59,8 +66,12 @@ class GuidanceAlgorithm(RouteInputs):
 
         start, goal, weighting = self.routeInputs(parameters, context, plan)
         n = self.parameterAsInt(parameters, self.MAX_INSTRUCTIONS, context)
+        facing = None
+        if parameters.get(self.FACING) not in (None, ""):
+            facing = self.parameterAsDouble(parameters, self.FACING, context)
         return guidance_job(plan, start, goal, max_instructions=n, weighting=weighting,
-                            rooms=self.roomInputs(parameters, context, plan), progress=progress)
+                            rooms=self.roomInputs(parameters, context, plan), facing=facing,
+                            progress=progress)
 
     def writeOutputs(self, result, parameters, context, feedback):  # noqa: N802
         from indoortopo.guidance import write_map
