@@ -57,7 +57,7 @@ def main():
         return
     maps = args.maps or sorted(p.stem for p in IPA.glob("*.png")
                                if not p.stem.endswith(("_furnitures", "_gt_segmentation")))
-    stats = {n: dict(count=[], length=[], landmark=0, steps=0, bad={}) for n in (3, 5, 10)}
+    stats = {n: dict(count=[], length=[], landmark=0, end=0, steps=0, bad={}) for n in (3, 5, 10)}
     t0 = time.perf_counter()
     routes = 0
     for name in maps:
@@ -84,6 +84,7 @@ def main():
                 s["length"] += [x.length for x in g.instructions]
                 s["steps"] += g.count
                 s["landmark"] += sum(" door on your " in x.text for x in g.instructions)
+                s["end"] += sum("to its end" in x.text for x in g.instructions)
                 for v in violations(g, route.length, n):
                     s["bad"][v] = s["bad"].get(v, 0) + 1
         routes += done
@@ -95,6 +96,11 @@ def main():
         print(f"{n:>3} {c.mean():>10.2f} {c.min():>4} {c.max():>4} {ln.min():>8.1f} "
               f"{np.median(ln):>10.1f} {ln.max():>8.1f} {s['landmark'] / max(s['steps'], 1):>9.1%} "
               f"{s['bad'] or 'none'}")
+    print("routes by number of instructions: " + "; ".join(
+        f"N = {n}: " + ", ".join(f"{k} steps {v}" for k, v in zip(*np.unique(s["count"], return_counts=True)))
+        for n, s in stats.items()))
+    print("steps naming 'to its end': " + ", ".join(
+        f"N = {n}: {s['end'] / max(s['steps'], 1):.1%}" for n, s in stats.items()))
 
 
 if __name__ == "__main__":

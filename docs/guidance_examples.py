@@ -41,20 +41,23 @@ def examples():
     furnished = io.floorplan_from_array(furnished.free, pixel_size=furnished.pixel_size)
     corridor = three_offices()
     return [
-        ("The bundled sample floor, N = 5", sample, (413001.5, 5317998.5), (413043.5, 5317971.5), [], 5),
-        ("An office floor (seed 2), corner to corner, N = 5", office,
-         _free_near(office, 40, 40), _free_near(office, 560, 760), [], 5),
-        ("The same route, N = 3", office, _free_near(office, 40, 40), _free_near(office, 560, 760), [], 3),
+        ("The bundled sample floor, N = 5", sample, (413001.5, 5317998.5), (413043.5, 5317971.5), [], 5,
+         None),
+        ("An office floor (seed 2), corner to corner, facing east, N = 5", office,
+         _free_near(office, 40, 40), _free_near(office, 560, 760), [], 5, 90.0),
+        ("The same route, N = 3", office, _free_near(office, 40, 40), _free_near(office, 560, 760), [], 3,
+         None),
         ("A furnished office floor (seed 5) through a waypoint, N = 5", furnished,
-         _free_near(furnished, 50, 700), _free_near(furnished, 550, 80), [_free_near(furnished, 300, 400)], 5),
+         _free_near(furnished, 50, 700), _free_near(furnished, 550, 80), [_free_near(furnished, 300, 400)], 5,
+         None),
         ("A corridor with three offices on the right", corridor, _pt(corridor, 11, 3),
-         _pt(corridor, 35, 86), [], 5),
+         _pt(corridor, 35, 86), [], 5, None),
     ]
 
 
 def main():
-    for k, (title, plan, a, b, via, n) in enumerate(examples(), start=1):
-        res = guidance_job(plan, a, b, via=via, max_instructions=n)
+    for k, (title, plan, a, b, via, n, facing) in enumerate(examples(), start=1):
+        res = guidance_job(plan, a, b, via=via, max_instructions=n, facing=facing)
         out = ROOT / "docs" / f"guidance_example_{k}.png"
         write_map(out, res.router, res.route, res.guidance, title=title, dpi=72)
         print(f"--- {k}. {title} ({out.name})")
