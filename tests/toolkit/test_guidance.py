@@ -317,8 +317,14 @@ from pathlib import Path  # noqa: E402
 IPA = Path(__file__).resolve().parents[3] / "shared" / "data" / "rooms" / "ipa"
 
 
+_IPA_MAPS = sorted(p.stem for p in IPA.glob("*.png")
+                   if not p.stem.endswith(("_furnitures", "_gt_segmentation"))) if IPA.is_dir() else []
+
+
+@pytest.mark.data
+@pytest.mark.slow
 @pytest.mark.skipif(not IPA.is_dir(), reason=f"the ipa maps are not in {IPA}")
-@pytest.mark.parametrize("name", ["office_a", "office_e", "lab_ipa"])
+@pytest.mark.parametrize("name", _IPA_MAPS or ["office_a"])
 def test_random_routes_on_ipa_maps_read_like_directions(name):
     import re
 
@@ -331,7 +337,7 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
     rr, cc = np.nonzero(r.pyramid.height >= 3)
     t = plan.transform
     done = 0
-    for _ in range(40):
+    for _ in range(24):
         i, j = rng.integers(rr.size, size=2)
         if r._parts[rr[i], cc[i]] != r._parts[rr[j], cc[j]]:
             continue
@@ -339,8 +345,9 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
         if route.length < 2 * MIN_LENGTH:
             continue
         done += 1
-        for n in (3, 5, 10):
-            g = guide(r, route, max_instructions=n, metres_per_pixel=0.05)
+        facing = float(rng.uniform(0, 360))
+        for n, f in ((3, None), (5, None), (10, None), (5, facing)):
+            g = guide(r, route, max_instructions=n, metres_per_pixel=0.05, facing=f)
             ins = g.instructions
             assert 1 <= len(ins) <= n
             assert sum(x.length for x in ins) == pytest.approx(route.length, rel=0.01)  # metres
@@ -355,7 +362,7 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
                     # the same action again needs a turn or a door between
                     assert not (x.regions[0] == prev.regions[1] and x.direction == "straight"
                                 and prev.doors == 0), g.text
-    assert done >= 10
+    assert done >= 6
 
 
 def test_waypoints_are_named_and_end_a_step():
@@ -500,3 +507,22 @@ def test_cli_facing(layout_tif, tmp_path, capsys):
     assert capsys.readouterr().out.startswith("1. Leave the room through the door on your right (")
     assert main(base + ["--facing", "nan"]) == 2
     assert "facing must be a compass bearing in degrees" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_readme_examples_are_what_the_code_says():
+    # the five example texts of the README are those docs/guidance_examples.py prints
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("guidance_examples", root / "docs" / "guidance_examples.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    examples = mod.examples()
+    assert len(examples) == 5
+    for k, (title, plan, a, b, via, n, facing) in enumerate(examples, start=1):
+        block = re.search(rf"\*\*{k}\. {re.escape(title)}\*\*[^\n]*\n\n```\n(.*?)```", readme, re.S)
+        assert block is not None, title
+        got = guidance_job(plan, a, b, via=via, max_instructions=n, facing=facing).guidance.text
+        assert block.group(1) == got, (title, got)

@@ -559,7 +559,7 @@ def _side(angle, behind="behind you"):
     return "on your left" if angle > 0 else "on your right"
 
 
-def _opening(router, route, st, facing):
+def _opening(router, route, st, facing, segs):
     """How the first stretch starts from where the person is.
 
     For a stretch that leaves the start room through a door: ``"the door
@@ -569,12 +569,16 @@ def _opening(router, route, st, facing):
     ``"the nearest door"`` / ``"the second-nearest door"`` when the start
     room has several doors, else ``""`` (just "the door").  For any other
     first stretch, with ``facing`` known: ``"turn left"``, ``"turn
-    right"``, ``"turn around"`` or ``""`` (ahead).
+    right"``, ``"turn around"`` or ``""`` (ahead).  The door is the route's
+    first door piece of ``segs``.
     """
     geo = _Geometry(router, route)
     p0 = geo.xy[0]
-    if st.kind == "leave" and st.door and st.door_start >= 0:
-        mid = (st.door_start + st.stop) // 2
+    if st.kind == "leave":
+        doors_at = np.flatnonzero(np.asarray(segs.kind) == "door")
+        if doors_at.size == 0:
+            return ""
+        mid = (int(segs.start[doors_at[0]]) + int(segs.stop[doors_at[0]])) // 2
         if facing is not None:
             return "the door " + _side(_bearing_angle(facing, geo.xy[mid] - p0))
         rooms, rc = router.rooms, route.pixels
@@ -791,7 +795,7 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
         landmark = _door_landmark(router, route, fine[-2])
         if landmark is not None:
             landmark = landmark + (fine[-2].door_start,)
-    fine[0].opening = _opening(router, route, fine[0], facing)
+    fine[0].opening = _opening(router, route, fine[0], facing, segs)
     fine = _merge(_split_at_waypoints(router, route, fine), d, min_len)
     # order the cuts: by level, then the cut between the longer stretches first
     lengths = [d[s.stop] - d[s.start] for s in fine]
