@@ -146,6 +146,48 @@ def test_unknown_mask_checked():
 
 
 # ---------------------------------------------------------------------------
+# dotted walls
+# ---------------------------------------------------------------------------
+
+
+def test_line_gaps_closes_the_gaps_of_a_dotted_row():
+    occ = np.zeros((5, 30), bool)
+    occ[2, 0:30:3] = True  # a wall dotted every third pixel: gaps of 2
+    free = ~occ
+    got = _scans._line_gaps(occ, free, 2, 20, 0.3)
+    want = np.zeros_like(occ)
+    want[1:4, 1:27] = True  # the row and a pixel either side, between the first and the last dot
+    want[:, 0:30:3] = False
+    np.testing.assert_array_equal(got, want)
+    assert not _scans._line_gaps(occ, free, 1, 20, 0.3).any()  # gaps wider than allowed
+    assert not _scans._line_gaps(occ, free, 2, 29, 0.3).any()  # a run shorter than a wall
+    assert not _scans._line_gaps(occ, free, 2, 20, 0.5).any()  # too sparse (10 of 28 pixels)
+
+
+def dotted_wall_scan():
+    """Two 2 x 2.5 m rooms (0.05 m pixels) split by a wall seen as dots every third pixel (0.1 m gaps)."""
+    free = np.zeros((70, 110), bool)
+    free[10:60, 10:100] = True
+    free[10:60, 55] = np.arange(10, 60) % 3 != 0
+    wall = ndimage.binary_dilation(free, EIGHT) & ~free
+    wall[10:60, 55] = ~free[10:60, 55]
+    return free, ~free & ~wall
+
+
+def test_dotted_wall_splits_a_scan(monkeypatch):
+    free, unknown = dotted_wall_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2
+    assert r.labels[30, 30] != r.labels[30, 80]
+    assert (r.labels[10:60, 10:55] == r.labels[30, 30]).all() or \
+        (r.labels[10:60, 10:54] == r.labels[30, 30]).all()
+    assert (r.labels[free] > 0).all() and r.area.sum() == free.sum()
+    assert _scans.islands(r, free) == 0 and r.doors.count >= 1
+    monkeypatch.setattr(_scans, "WALL_GAP_M", None)  # without the rule the gaps join the halves
+    assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
+
+
+# ---------------------------------------------------------------------------
 # turned plans
 # ---------------------------------------------------------------------------
 

@@ -21,11 +21,21 @@ So on a scan the room step (:func:`segment_scan`)
    (:data:`MIN_AGREEMENT`), segments the plan turned upright (nearest
    neighbour, the canvas grown to hold it) and samples the labels back;
    free pixels the turned grid missed take a labelled neighbour's room;
-2. segments with the merge method's ``persistence`` at
+2. closes the gaps of *dotted walls* for the pyramid: a scanned wall is
+   often a row of occupied dots (glass, clutter in front of it, sparse
+   hits), and a room behind it leaks into its neighbour through the gaps.
+   Occupied pixels along a row or column of the upright plan (within a
+   pixel either side) with gaps of at most :data:`WALL_GAP_M` (narrower
+   than a door a person walks through) that cover at least
+   :data:`WALL_FILL` of a run of at least :data:`WALL_RUN_M` are one wall,
+   and its gaps are blocked in the plan the pyramid is built on.  The
+   labels are then spread back over those pixels, and doors are found on
+   the plan itself, so the gaps stay passable in the room graph;
+3. segments with the merge method's ``persistence`` at
    :data:`PERSISTENCE` layers and its ``contact`` rule at :data:`CONTACT`
    (two pieces whose shared border is at least that share of the smaller
    one's perimeter are one room), unless the caller sets them;
-3. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
+4. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
    that touch unknown space, and gives every room of at most
    :data:`ABSORB_M2` to the neighbour it shares the longest border with (pieces cut off
    by clutter or by the turned grid).  The fragments are left unlabelled and counted in
@@ -61,6 +71,53 @@ CONTACT = 0.2
 FRAGMENT_M2 = 0.25
 #: Rooms of at most this area (m2) that touch another room join it (pieces cut off by clutter or the turned grid).
 ABSORB_M2 = 0.5
+#: Dotted walls: on the upright plan, occupied pixels along a row (or a column, within a pixel either side)
+#: with gaps of at most WALL_GAP_M (narrower than any door a person walks through) that cover at least
+#: WALL_FILL of a run of at least WALL_RUN_M (a room's wall) are one wall; its gaps are closed for the
+#: pyramid (the labels still cover them, and doors are found on the plan itself).
+WALL_GAP_M = 0.5
+WALL_RUN_M = 2.0
+WALL_FILL = 0.3
+
+
+def _line_gaps(occ, free, max_gap, min_run, min_fill):
+    """Free pixels in the gaps of dotted wall lines along the rows of ``occ`` (see :data:`WALL_GAP_M`)."""
+    band = occ.copy()
+    band[1:] |= occ[:-1]
+    band[:-1] |= occ[1:]
+    r, c = np.nonzero(band)
+    out = np.zeros(occ.shape, dtype=bool)
+    if r.size < 2:
+        return out
+    gap = np.diff(c) - 1
+    same = (r[1:] == r[:-1]) & (gap <= max_gap)
+    seg = np.r_[0, np.cumsum(~same)]  # segment of every occupied pixel
+    first = np.r_[True, seg[1:] != seg[:-1]]
+    start = c[first]
+    n = np.bincount(seg)
+    end = c[np.r_[first[1:], True]]
+    length = end - start + 1
+    good = (length >= min_run) & (n >= min_fill * length)
+    pair = same & (gap > 0) & good[seg[:-1]]
+    i = np.flatnonzero(pair)
+    if not i.size:
+        return out
+    diff = np.zeros((occ.shape[0], occ.shape[1] + 1), dtype=np.int32)
+    np.add.at(diff, (r[i], c[i] + 1), 1)
+    np.add.at(diff, (r[i], c[i + 1]), -1)
+    out = np.cumsum(diff[:, :-1], axis=1) > 0
+    return out & free
+
+
+def wall_gaps(free, occupied, pixel_size, max_gap_m, run_m=None, fill=None):
+    """Free pixels in the gaps of the plan's dotted wall lines, along rows and columns (see :data:`WALL_GAP_M`)."""
+    run_m = WALL_RUN_M if run_m is None else run_m
+    fill = WALL_FILL if fill is None else fill
+    g = int(round(max_gap_m / pixel_size))
+    L = int(round(run_m / pixel_size))
+    rows = _line_gaps(occupied, free, g, L, fill)
+    cols = _line_gaps(np.ascontiguousarray(occupied.T), np.ascontiguousarray(free.T), g, L, fill).T
+    return rows | cols
 
 
 @_pjit
@@ -383,17 +440,34 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
     opts = scan_options(method, options)
     if upright:
-        plan2 = contraction_pyramid(turn(free, angle))
+        free2 = turn(free, angle)
+        unknown2 = turn(unknown, angle) if unknown is not None else None
+    else:
+        free2 = free
+        unknown2 = unknown
+    closed = None
+    if WALL_GAP_M is not None and pixel_size is not None:
+        occ2 = ~free2 if unknown2 is None else ~free2 & ~unknown2
+        if upright:  # the canvas outside the turned plan is not a wall
+            occ2 &= turn(np.ones(free.shape, dtype=bool), angle)
+        closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
+        if not closed.any():
+            closed = None
+    if closed is not None:
+        plan2 = contraction_pyramid(free2 & ~closed)
+    elif upright:
+        plan2 = contraction_pyramid(free2)
     else:
         plan2 = pyramid
     r2 = _rooms.segment_rooms(plan2, method=method, openings=openings, furniture=False, scan=False, **opts)
     if upright:
         labels = sample_back(r2.labels, free, angle)
+    else:
+        labels = np.array(r2.labels, dtype=np.int32, copy=True)
+    if upright or closed is not None:
         rr, cc = np.nonzero(free & (labels == 0))
         if rr.size:
             _openings.fill_from_neighbours(labels, free, rr.astype(np.int64), cc.astype(np.int64))
-    else:
-        labels = np.array(r2.labels, dtype=np.int32, copy=True)
     dropped = 0
     if pixel_size is not None:
         limit = int(FRAGMENT_M2 / pixel_size ** 2)
