@@ -32,7 +32,8 @@ So on a scan the room step (:func:`segment_scan`)
    labels are then spread back over those pixels, and doors are found on
    the plan itself, so the gaps stay passable in the room graph;
 3. segments with the merge method's ``persistence`` at
-   :data:`PERSISTENCE` layers and its ``contact`` rule at :data:`CONTACT`
+   :data:`PERSISTENCE_M` (in layers of the pixel size; :data:`PERSISTENCE`
+   layers without one) and its ``contact`` rule at :data:`CONTACT`
    (two pieces whose shared border is at least that share of the smaller
    one's perimeter are one room), unless the caller sets them;
 4. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
@@ -65,7 +66,10 @@ MIN_SKEW_DEG = 5.0
 MIN_AGREEMENT = 0.15
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
 PERSISTENCE = 2
-CONTACT = 0.2
+CONTACT = 0.15
+#: With the pixel size known, the persistence is this many metres (rounded to layers, at least one): clutter
+#: along a wall leaves passes up to about 0.15 m under the peaks of the pieces it cuts.
+PERSISTENCE_M = 0.15
 #: Free components of at most this area (m2, the blocked specks' size of the merge method) that touch
 #: unknown space are ray fragments, not rooms.
 FRAGMENT_M2 = 0.25
@@ -414,12 +418,18 @@ def absorb_small(labels, max_pixels, rounds=3):
     return labels
 
 
-def scan_options(method, options):
-    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set."""
+def scan_options(method, options, pixel_size=None):
+    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set.
+
+    With ``pixel_size`` (metres) the persistence is :data:`PERSISTENCE_M` in layers.
+    """
     from . import _methods, rooms
 
     if rooms.METHODS.get(method) is _methods.merge_kernels:
-        return {"persistence": PERSISTENCE, "contact": CONTACT, **options}
+        layers = PERSISTENCE
+        if pixel_size is not None and PERSISTENCE_M is not None:
+            layers = max(1, int(round(PERSISTENCE_M / pixel_size)))
+        return {"persistence": layers, "contact": CONTACT, **options}
     return dict(options)
 
 
@@ -438,7 +448,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     free = pyramid.free
     angle, agreement = wall_angle(free)
     upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
-    opts = scan_options(method, options)
+    opts = scan_options(method, options, pixel_size)
     if upright:
         free2 = turn(free, angle)
         unknown2 = turn(unknown, angle) if unknown is not None else None
