@@ -84,33 +84,46 @@ WALL_RUN_M = 2.0
 WALL_FILL = 0.3
 
 
+@_pjit
+def _dotted_rows(occ, free, out, max_gap, min_run, min_fill):
+    """``out[r, c] = True`` for the free pixels in the gaps of the dotted wall lines along the rows of ``occ``.
+
+    A row's *band* is the row and its neighbours (a pixel either side); its
+    occupied pixels with gaps of at most ``max_gap`` form runs, and the free
+    pixels between the first and the last occupied pixel of a run at least
+    ``min_run`` long and at least ``min_fill`` occupied are set.
+    """
+    rows, cols = occ.shape
+    for r in nb.prange(rows):
+        start = -1
+        last = -1
+        n = 0
+        for c in range(cols + 1):
+            b = False
+            if c < cols:
+                b = occ[r, c] or (r > 0 and occ[r - 1, c]) or (r + 1 < rows and occ[r + 1, c])
+            if b and last >= 0 and c - last - 1 <= max_gap:
+                n += 1
+                last = c
+                continue
+            if not b and c < cols:
+                continue
+            if last >= 0 and last - start + 1 >= min_run and n >= min_fill * (last - start + 1):
+                for x in range(start + 1, last):
+                    if free[r, x] and not (occ[r, x] or (r > 0 and occ[r - 1, x])
+                                           or (r + 1 < rows and occ[r + 1, x])):
+                        out[r, x] = True
+            start = c
+            last = c
+            n = 1
+
+
 def _line_gaps(occ, free, max_gap, min_run, min_fill):
     """Free pixels in the gaps of dotted wall lines along the rows of ``occ`` (see :data:`WALL_GAP_M`)."""
-    band = occ.copy()
-    band[1:] |= occ[:-1]
-    band[:-1] |= occ[1:]
-    r, c = np.nonzero(band)
-    out = np.zeros(occ.shape, dtype=bool)
-    if r.size < 2:
-        return out
-    gap = np.diff(c) - 1
-    same = (r[1:] == r[:-1]) & (gap <= max_gap)
-    seg = np.r_[0, np.cumsum(~same)]  # segment of every occupied pixel
-    first = np.r_[True, seg[1:] != seg[:-1]]
-    start = c[first]
-    n = np.bincount(seg)
-    end = c[np.r_[first[1:], True]]
-    length = end - start + 1
-    good = (length >= min_run) & (n >= min_fill * length)
-    pair = same & (gap > 0) & good[seg[:-1]]
-    i = np.flatnonzero(pair)
-    if not i.size:
-        return out
-    diff = np.zeros((occ.shape[0], occ.shape[1] + 1), dtype=np.int32)
-    np.add.at(diff, (r[i], c[i] + 1), 1)
-    np.add.at(diff, (r[i], c[i + 1]), -1)
-    out = np.cumsum(diff[:, :-1], axis=1) > 0
-    return out & free
+    out = np.zeros(occ.shape, dtype=np.bool_)
+    _dotted_rows(np.ascontiguousarray(occ, dtype=np.bool_), np.ascontiguousarray(free, dtype=np.bool_), out,
+                 int(max_gap), int(min_run), float(min_fill))
+    return out
 
 
 def wall_gaps(free, occupied, pixel_size, max_gap_m, run_m=None, fill=None):
@@ -449,17 +462,11 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     angle, agreement = wall_angle(free)
     upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
     opts = scan_options(method, options, pixel_size)
-    if upright:
-        free2 = turn(free, angle)
-        unknown2 = turn(unknown, angle) if unknown is not None else None
-    else:
-        free2 = free
-        unknown2 = unknown
+    free2 = turn(free, angle) if upright else free
     closed = None
     if WALL_GAP_M is not None and pixel_size is not None:
-        occ2 = ~free2 if unknown2 is None else ~free2 & ~unknown2
-        if upright:  # the canvas outside the turned plan is not a wall
-            occ2 &= turn(np.ones(free.shape, dtype=bool), angle)
+        occupied = ~free if unknown is None else ~free & ~unknown
+        occ2 = turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
         closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
         if not closed.any():
             closed = None
