@@ -21,11 +21,22 @@ So on a scan the room step (:func:`segment_scan`)
    (:data:`MIN_AGREEMENT`), segments the plan turned upright (nearest
    neighbour, the canvas grown to hold it) and samples the labels back;
    free pixels the turned grid missed take a labelled neighbour's room;
-2. segments with the merge method's ``persistence`` at
-   :data:`PERSISTENCE` layers and its ``contact`` rule at :data:`CONTACT`
+2. closes the gaps of *dotted walls* for the pyramid: a scanned wall is
+   often a row of occupied dots (glass, clutter in front of it, sparse
+   hits), and a room behind it leaks into its neighbour through the gaps.
+   Occupied pixels along a row or column of the upright plan (within a
+   pixel either side) with gaps of at most :data:`WALL_GAP_M` (narrower
+   than a door a person walks through) that cover at least
+   :data:`WALL_FILL` of a run of at least :data:`WALL_RUN_M` are one wall,
+   and its gaps are blocked in the plan the pyramid is built on.  The
+   labels are then spread back over those pixels, and doors are found on
+   the plan itself, so the gaps stay passable in the room graph;
+3. segments with the merge method's ``persistence`` at
+   :data:`PERSISTENCE_M` (in layers of the pixel size; :data:`PERSISTENCE`
+   layers without one) and its ``contact`` rule at :data:`CONTACT`
    (two pieces whose shared border is at least that share of the smaller
    one's perimeter are one room), unless the caller sets them;
-3. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
+4. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
    that touch unknown space, and gives every room of at most
    :data:`ABSORB_M2` to the neighbour it shares the longest border with (pieces cut off
    by clutter or by the turned grid).  The fragments are left unlabelled and counted in
@@ -55,12 +66,75 @@ MIN_SKEW_DEG = 5.0
 MIN_AGREEMENT = 0.15
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
 PERSISTENCE = 2
-CONTACT = 0.2
+CONTACT = 0.15
+#: With the pixel size known, the persistence is this many metres (rounded to layers, at least one): clutter
+#: along a wall leaves passes up to about 0.15 m under the peaks of the pieces it cuts.
+PERSISTENCE_M = 0.15
 #: Free components of at most this area (m2, the blocked specks' size of the merge method) that touch
 #: unknown space are ray fragments, not rooms.
 FRAGMENT_M2 = 0.25
 #: Rooms of at most this area (m2) that touch another room join it (pieces cut off by clutter or the turned grid).
 ABSORB_M2 = 0.5
+#: Dotted walls: on the upright plan, occupied pixels along a row (or a column, within a pixel either side)
+#: with gaps of at most WALL_GAP_M (narrower than any door a person walks through) that cover at least
+#: WALL_FILL of a run of at least WALL_RUN_M (a room's wall) are one wall; its gaps are closed for the
+#: pyramid (the labels still cover them, and doors are found on the plan itself).
+WALL_GAP_M = 0.5
+WALL_RUN_M = 2.0
+WALL_FILL = 0.3
+
+
+@_pjit
+def _dotted_rows(occ, free, out, max_gap, min_run, min_fill):
+    """``out[r, c] = True`` for the free pixels in the gaps of the dotted wall lines along the rows of ``occ``.
+
+    A row's *band* is the row and its neighbours (a pixel either side); its
+    occupied pixels with gaps of at most ``max_gap`` form runs, and the free
+    pixels between the first and the last occupied pixel of a run at least
+    ``min_run`` long and at least ``min_fill`` occupied are set.
+    """
+    rows, cols = occ.shape
+    for r in nb.prange(rows):
+        start = -1
+        last = -1
+        n = 0
+        for c in range(cols + 1):
+            b = False
+            if c < cols:
+                b = occ[r, c] or (r > 0 and occ[r - 1, c]) or (r + 1 < rows and occ[r + 1, c])
+            if b and last >= 0 and c - last - 1 <= max_gap:
+                n += 1
+                last = c
+                continue
+            if not b and c < cols:
+                continue
+            if last >= 0 and last - start + 1 >= min_run and n >= min_fill * (last - start + 1):
+                for x in range(start + 1, last):
+                    if free[r, x] and not (occ[r, x] or (r > 0 and occ[r - 1, x])
+                                           or (r + 1 < rows and occ[r + 1, x])):
+                        out[r, x] = True
+            start = c
+            last = c
+            n = 1
+
+
+def _line_gaps(occ, free, max_gap, min_run, min_fill):
+    """Free pixels in the gaps of dotted wall lines along the rows of ``occ`` (see :data:`WALL_GAP_M`)."""
+    out = np.zeros(occ.shape, dtype=np.bool_)
+    _dotted_rows(np.ascontiguousarray(occ, dtype=np.bool_), np.ascontiguousarray(free, dtype=np.bool_), out,
+                 int(max_gap), int(min_run), float(min_fill))
+    return out
+
+
+def wall_gaps(free, occupied, pixel_size, max_gap_m, run_m=None, fill=None):
+    """Free pixels in the gaps of the plan's dotted wall lines, along rows and columns (see :data:`WALL_GAP_M`)."""
+    run_m = WALL_RUN_M if run_m is None else run_m
+    fill = WALL_FILL if fill is None else fill
+    g = int(round(max_gap_m / pixel_size))
+    L = int(round(run_m / pixel_size))
+    rows = _line_gaps(occupied, free, g, L, fill)
+    cols = _line_gaps(np.ascontiguousarray(occupied.T), np.ascontiguousarray(free.T), g, L, fill).T
+    return rows | cols
 
 
 @_pjit
@@ -357,12 +431,18 @@ def absorb_small(labels, max_pixels, rounds=3):
     return labels
 
 
-def scan_options(method, options):
-    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set."""
+def scan_options(method, options, pixel_size=None):
+    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set.
+
+    With ``pixel_size`` (metres) the persistence is :data:`PERSISTENCE_M` in layers.
+    """
     from . import _methods, rooms
 
     if rooms.METHODS.get(method) is _methods.merge_kernels:
-        return {"persistence": PERSISTENCE, "contact": CONTACT, **options}
+        layers = PERSISTENCE
+        if pixel_size is not None and PERSISTENCE_M is not None:
+            layers = max(1, int(round(PERSISTENCE_M / pixel_size)))
+        return {"persistence": layers, "contact": CONTACT, **options}
     return dict(options)
 
 
@@ -381,19 +461,30 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     free = pyramid.free
     angle, agreement = wall_angle(free)
     upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
-    opts = scan_options(method, options)
-    if upright:
-        plan2 = contraction_pyramid(turn(free, angle))
+    opts = scan_options(method, options, pixel_size)
+    free2 = turn(free, angle) if upright else free
+    closed = None
+    if WALL_GAP_M is not None and pixel_size is not None:
+        occupied = ~free if unknown is None else ~free & ~unknown
+        occ2 = turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
+        closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
+        if not closed.any():
+            closed = None
+    if closed is not None:
+        plan2 = contraction_pyramid(free2 & ~closed)
+    elif upright:
+        plan2 = contraction_pyramid(free2)
     else:
         plan2 = pyramid
     r2 = _rooms.segment_rooms(plan2, method=method, openings=openings, furniture=False, scan=False, **opts)
     if upright:
         labels = sample_back(r2.labels, free, angle)
+    else:
+        labels = np.array(r2.labels, dtype=np.int32, copy=True)
+    if upright or closed is not None:
         rr, cc = np.nonzero(free & (labels == 0))
         if rr.size:
             _openings.fill_from_neighbours(labels, free, rr.astype(np.int64), cc.astype(np.int64))
-    else:
-        labels = np.array(r2.labels, dtype=np.int32, copy=True)
     dropped = 0
     if pixel_size is not None:
         limit = int(FRAGMENT_M2 / pixel_size ** 2)
