@@ -138,10 +138,22 @@ def test_plan_shares_the_work_longest_first(monkeypatch):
 
 
 def test_groups_name_registered_modules():
-    for group, modules in _compile.GROUPS.items():
-        assert set(modules) <= set(_compile.KERNELS), group
+    for group, entries in _compile.GROUPS.items():
+        assert {e for e in entries if "." not in e} <= set(_compile.KERNELS), group
+        assert {e for e in entries if "." in e} <= set(_compile.kernel_names()), group
+    assert set(_compile.RARE) <= set(_compile.kernel_names())
     assert _compile.kernel_names(["rooms"])[0] == "_kernels._chessboard_height"
     assert set(_compile.kernel_names(["route"])) > set(_compile.kernel_names(["rooms"]))
+
+
+def test_rooms_group_leaves_the_scan_and_rare_kernels_to_their_jobs():
+    rooms, scan = set(_compile.kernel_names(["rooms"])), set(_compile.kernel_names(["scan"]))
+    assert "_scans._room_stats" in scan and not any(n.startswith("_scans.") for n in rooms)
+    assert rooms.isdisjoint(_compile.RARE)
+    assert scan - rooms == {n for n in _compile.kernel_names() if n.startswith("_scans.")} | {
+        "_kernels.basin_boundaries"}
+    assert "_kernels._basin_tables" in rooms and "_trace.trace_rings" in rooms
+    assert set(_compile.kernel_names(["rooms", "scan"])) == scan
 
 
 def test_prepare_says_so_only_when_cold(monkeypatch):

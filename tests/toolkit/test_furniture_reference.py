@@ -151,7 +151,7 @@ def test_candidates_in_any_number_of_bands(plan, limit, chunks):
     _, free = plan
     cand = np.zeros(free.shape, dtype=bool)
     first, last = np.full((2, free.shape[0]), -5)
-    total = _furniture._candidates(np.ascontiguousarray(free), limit, cand, first, last, chunks)
+    total = _furniture.candidates(np.ascontiguousarray(free), limit, cand, first, last, chunks)
     want = _reference_candidates(free, limit)
     assert total == len(want)
     assert list(zip(*map(np.ndarray.tolist, np.nonzero(cand)))) == want

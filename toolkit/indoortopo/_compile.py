@@ -30,7 +30,7 @@ from pathlib import Path
 
 from .errors import CancelledError
 
-__all__ = ["KERNELS", "GROUPS", "COST", "kernel_names", "cold", "estimate", "compile_kernels",
+__all__ = ["KERNELS", "GROUPS", "RARE", "COST", "kernel_names", "cold", "estimate", "compile_kernels",
            "prepare", "cache_dir", "MESSAGE"]
 
 #: Module -> {kernel: argument types (numba's signature syntax)}; C-contiguous is ``::1``.
@@ -38,11 +38,12 @@ KERNELS = {
     "_kernels": {
         "_chessboard_height": "(uint8[:, ::1], int64, int32[:, ::1])",
         "degree": "(uint8[:, ::1],)",
-        "_ascent": "(int32[:, ::1], uint8[::1], int32[::1])",
+        "_ascent": "(int32[:, ::1], uint8[::1], int32[::1], int64[::1], int64, int64)",
+        "_flat_pixels": "(int32[::1], int64, int64[::1], int64[::1], int64[::1], int64, int64)",
         "_label_kernels": "(int32[:, ::1], uint8[::1], int32[::1], int64[::1])",
-        "_follow_chains": "(uint8[::1], int32[::1], int64, int64)",
+        "_follow_chains": "(uint8[::1], int32[::1], int64, int64, int64, int64)",
         "_basin_tables": "(int32[:, ::1], int32[:, ::1], int64[::1], int64[:, :, ::1], int64[:, :, ::1],"
-                         " int64[::1], int64[::1])",
+                         " int64[::1], int64[::1], int64, int64)",
         "basin_boundaries": "(int32[:, ::1], int32[:, ::1], int64[::1])",
         "_gather_pairs": "(int64[:, :, ::1], int64[::1], int32[::1], int32[::1], int32[::1], int64[::1],"
                          " int64[::1])",
@@ -67,12 +68,12 @@ KERNELS = {
     "_openings": {
         "_transpose_words": "(uint8[::1], uint64[::1], int64, int64, uint8[::1], uint64[::1], int64)",
         "_find_chords": "(uint8[::1], uint64[::1], int64, int64, int64, int64, int64, int64, float64, float64,"
-                        " float64, int64[:, :, ::1], int64[::1])",
+                        " float64, int64[:, :, ::1], int64[::1], int64, int64)",
         "_shortest": "(int64[:, ::1], int64)",
         "fill_from_neighbours": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1])",
     },
     "_furniture": {
-        "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64)",
+        "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64, int64, int64)",
         "_pieces": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1], int64, int32[::1], int32[::1],"
                    " int32[::1], int64[::1])",
         "_paint": "(int32[:, :], int32[::1], int32[::1], int32[::1], int64)",
@@ -100,7 +101,7 @@ KERNELS = {
     },
     "_doorways": {
         "door_lines": "(uint8[:, ::1], int32[:, ::1], float64[::1], float64[::1], int64[::1], int64[:, ::1],"
-                      " int64)",
+                      " int64, float64[:, :, ::1], int64, int64)",
         "_straighten": "(int32[:, ::1], boolean[:, ::1], int32[:, ::1], float64[:, :, ::1], int32[::1],"
                        " int32[::1], int32[::1], int64[::1], boolean[::1])",
         "_border": "(int32[:, ::1], float64[:, :, ::1], int32[::1], int32[::1], int64[::1], int64[::1],"
@@ -114,35 +115,47 @@ KERNELS = {
     },
 }
 
-_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_doorways", "_scans", "_trace")
-#: The kernel modules each job needs (a job prepares only these).
+_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_doorways", "_trace")
+#: The kernels each job needs (a job prepares only these): a module stands for
+#: its kernels except the :data:`RARE` ones, ``module.kernel`` for one kernel.
+#: A plan with unknown space is segmented as a scan (``_scans``, group "scan").
 GROUPS = {
     "rooms": _ROOMS,
+    "scan": _ROOMS + ("_scans", "_kernels.basin_boundaries"),
     "tree": ("_kernels", "_trace"),
     "pyramid": ("_kernels", "_trace"),
-    "route": _ROOMS + ("_routing_kernels",),
-    "alternatives": _ROOMS + ("_routing_kernels", "_alternatives_kernels"),
+    "route": _ROOMS + ("_scans", "_kernels.basin_boundaries", "_routing_kernels"),
+    "alternatives": _ROOMS + ("_scans", "_kernels.basin_boundaries", "_routing_kernels",
+                              "_alternatives_kernels"),
 }
+#: Kernels the jobs call only for an option or a rare case (the degree raster,
+#: the pairs of a band too full for its buffer, the paper method's relabelling):
+#: a job does not prepare them (each compiles on its first use, in a second or
+#: two), ``indoortopo compile`` does.
+RARE = ("_kernels.degree", "_kernels.basin_boundaries", "_kernels._relabel")
 
 #: Compile time of each kernel in seconds, measured on the project's 2-core
-#: machine (CPU seconds, one kernel after the other in one process;
+#: machine (CPU seconds, one kernel after the other in one process, scaled to
+#: a quiet machine;
 #: ``indoortopo compile`` prints them); for the estimate a job prints and for
 #: sharing the work between processes.  Kernels not listed count 1 s.
 COST = {
-    "_kernels._chessboard_height": 2.3, "_kernels.degree": 0.7, "_kernels._ascent": 2.3,
-    "_kernels._label_kernels": 1.3, "_kernels._follow_chains": 0.8, "_kernels._basin_tables": 5.0,
-    "_kernels.basin_boundaries": 1.4, "_kernels._gather_pairs": 0.2, "_kernels._merge_tables": 0.3,
-    "_kernels.group_pixels": 0.9, "_kernels.kruskal": 0.3, "_kernels.expand_tree": 0.7,
-    "_kernels.accumulate_tree": 1.0, "_kernels.reduce_bbox": 0.3, "_doorways.door_lines": 2.3,
-    "_kernels._relabel": 0.4, "_runs._count_runs": 0.8, "_runs._fill_runs": 0.6, "_runs._components": 0.8,
-    "_runs._small_roots": 0.3, "_runs._paint": 0.8, "_runs._large_at": 0.4, "_runs._touching": 0.3,
-    "_openings._transpose_words": 1.8, "_openings._find_chords": 3.1, "_openings._shortest": 0.6,
-    "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 3.8, "_furniture._pieces": 1.8,
-    "_furniture._paint": 0.2, "_trace.trace_rings": 7.1, "_routing_kernels.bucket_dijkstra": 0.8,
-    "_routing_kernels.reset": 0.1, "_routing_kernels.trace": 0.1,
-    "_alternatives_kernels.search": 1.1, "_alternatives_kernels.path_cost": 0.4,
-    "_alternatives_kernels.plateaus": 0.8, "_alternatives_kernels.ellipse": 0.3,
-    "_alternatives_kernels.penalised_cost": 0.4,
+    "_kernels._chessboard_height": 3.3, "_kernels.degree": 1.1, "_kernels._ascent": 1.4,
+    "_kernels._flat_pixels": 0.2, "_kernels._label_kernels": 1.8, "_kernels._follow_chains": 0.5,
+    "_kernels._basin_tables": 3.2, "_kernels.basin_boundaries": 1.5, "_kernels._gather_pairs": 0.2,
+    "_kernels._merge_tables": 0.2, "_kernels.group_pixels": 0.7, "_kernels.kruskal": 0.4,
+    "_kernels.expand_tree": 0.6, "_kernels.accumulate_tree": 0.9, "_kernels.reduce_bbox": 0.5,
+    "_kernels._relabel": 0.4, "_runs._count_runs": 0.5, "_runs._fill_runs": 0.4, "_runs._components": 0.7,
+    "_runs._small_roots": 0.2, "_runs._paint": 0.5, "_runs._large_at": 0.3, "_runs._touching": 0.2,
+    "_openings._transpose_words": 1.6, "_openings._find_chords": 1.4, "_openings._shortest": 0.4,
+    "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 2.3, "_furniture._pieces": 0.6,
+    "_furniture._paint": 0.1, "_trace.trace_rings": 3.5, "_routing_kernels.bucket_dijkstra": 0.5,
+    "_routing_kernels.reset": 0.3, "_routing_kernels.trace": 0.1, "_alternatives_kernels.search": 0.7,
+    "_alternatives_kernels.path_cost": 0.3, "_alternatives_kernels.plateaus": 0.5,
+    "_alternatives_kernels.ellipse": 0.1, "_alternatives_kernels.penalised_cost": 0.4,
+    "_alternatives_kernels.band_pixels": 0.7, "_doorways.door_lines": 3.4, "_doorways._straighten": 3.8,
+    "_doorways._border": 0.4, "_doorways._borders": 0.2, "_scans._angle_sums": 1.7, "_scans._row_counts": 0.8,
+    "_scans._room_stats": 2.7,
 }
 
 #: What a job says before it compiles.
@@ -154,10 +167,15 @@ _ready = set()  # groups found compiled in this process (their kernels stay load
 
 def kernel_names(groups=None):
     """``module.kernel`` names of the kernels of ``groups`` (all when None), in registry order."""
-    modules = list(KERNELS) if groups is None else []
-    for g in () if groups is None else groups:
-        modules += [m for m in GROUPS[g] if m not in modules]
-    return [f"{m}.{k}" for m in modules for k in KERNELS[m]]
+    if groups is None:
+        return [f"{m}.{k}" for m in KERNELS for k in KERNELS[m]]
+    chosen = set()
+    for g in groups:
+        for entry in GROUPS[g]:
+            module, _, kernel = entry.partition(".")
+            chosen.update([entry] if kernel else [f"{module}.{k}" for k in KERNELS[module]
+                                                 if f"{module}.{k}" not in RARE])
+    return [n for n in kernel_names() if n in chosen]
 
 
 def _dispatcher(name):

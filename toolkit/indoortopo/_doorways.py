@@ -36,7 +36,6 @@ from ._kernels import _chord, _ray_exit
 __all__ = []
 
 _jit = nb.njit(cache=True, nogil=True)
-_pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
 #: A door line must have free space on both sides, this many times its length
 #: deep from its midpoint (a chord across a room's corner has half its length).
@@ -155,9 +154,9 @@ def _centred(fp, y, x, th, w):
     return my, mx
 
 
-@_pjit
-def door_lines(fp, hp, cy, cx, start, box, nangles):
-    """The door line of every door: the shortest chord of the free space across its opening.
+@_jit
+def door_lines(fp, hp, cy, cx, start, box, nangles, ends, d0, d1):
+    """The door line of doors ``d0:d1`` into ``ends``: the shortest chord of the free space across its opening.
 
     Parameters
     ----------
@@ -176,10 +175,10 @@ def door_lines(fp, hp, cy, cx, start, box, nangles):
     nangles : int
         Directions tried in [0, pi) before the best is refined to 1/16 step.
 
-    Returns
-    -------
-    ndarray of float64, shape (d, 2, 2)
-        Ends (row, col) of each line, zeros where no chord was found.
+    ends : ndarray of float64, shape (d, 2, 2), zeroed
+        Gets the ends (row, col) of each line; zeros stay where no chord was found.
+    d0, d1 : int
+        The doors to do (the caller runs bands of them in threads, see :mod:`indoortopo._bands`).
 
     Notes
     -----
@@ -193,12 +192,10 @@ def door_lines(fp, hp, cy, cx, start, box, nangles):
     ``CENTRE_TOL`` longer, which is halfway through the wall.  The watershed
     border of a door often runs beside the opening, so its saddle pixels
     alone may miss it; the ridge pixels of the heights around the border
-    include the middle of the opening.  Doors are done in parallel.
+    include the middle of the opening.
     """
-    nd = start.shape[0] - 1
     step = np.pi / nangles
-    ends = np.zeros((nd, 2, 2))
-    for d in nb.prange(nd):
+    for d in range(d0, d1):
         best, arg_y, arg_x, ang = 1e300, -1.0, -1.0, 0.0
         for j in range(start[d], start[d + 1]):
             best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, True)
@@ -226,7 +223,6 @@ def door_lines(fp, hp, cy, cx, start, box, nangles):
         ends[d, 0, 1] = qx - t2 * ux
         ends[d, 1, 0] = qy + t1 * uy
         ends[d, 1, 1] = qx + t1 * ux
-    return ends
 
 
 @_jit

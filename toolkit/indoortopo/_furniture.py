@@ -25,6 +25,7 @@ labels are copied only when a piece joins a room.
 import numba as nb
 import numpy as np
 
+from . import _bands
 from ._runs import _skip
 
 __all__ = []
@@ -34,7 +35,6 @@ RUN_M = 2.0
 EXTENT_M = 3.0
 
 _jit = nb.njit(cache=True, nogil=True)
-_pjit = nb.njit(cache=True, nogil=True, parallel=True)
 
 
 @_jit  # not inline="always": numba's own inlining made _candidates compile 2-3 times longer
@@ -69,8 +69,8 @@ def _short_line(free, r, c, dx, limit, until, short, k):
     return ok
 
 
-@_pjit
-def _candidates(free, limit, cand, first, last, chunks):
+@_jit
+def _candidates(free, limit, cand, first, last, chunks, t0, t1):
     """Set in ``cand`` the blocked pixels whose four runs are short; return how many.
 
     ``free`` is C-contiguous; ``cand`` starts all False; ``first[r]`` and
@@ -87,7 +87,7 @@ def _candidates(free, limit, cand, first, last, chunks):
     words = flat[: flat.size - flat.size % 8].view(np.uint64)
     nchunks = max(1, min(rows, chunks))
     found = np.zeros(nchunks, dtype=np.int64)
-    for t in nb.prange(nchunks):
+    for t in range(t0, t1):  # bands t0:t1 of the nchunks, in threads (see _bands)
         r0, r1 = t * rows // nchunks, (t + 1) * rows // nchunks
         col_until = np.full(cols, -1, dtype=np.int64)
         col_short = np.zeros(cols, dtype=np.bool_)
@@ -119,6 +119,11 @@ def _candidates(free, limit, cand, first, last, chunks):
             first[r], last[r] = lo, hi
         found[t] = n
     return found.sum()
+
+
+def candidates(free, limit, cand, first, last, chunks):
+    """:func:`_candidates` of all ``chunks`` bands of rows, in threads (see :mod:`indoortopo._bands`)."""
+    return sum(_bands.run(_candidates, max(1, min(free.shape[0], chunks)), free, limit, cand, first, last, chunks))
 
 
 @_jit
@@ -227,7 +232,7 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     cand = np.zeros(free.shape, dtype=bool)  # numpy's zeroed pages: only the candidates are touched
     first = np.empty(free.shape[0], dtype=np.int64)
     last = np.empty(free.shape[0], dtype=np.int64)
-    total = _candidates(free, limit, cand, first, last, 8 * nb.get_num_threads())
+    total = candidates(free, limit, cand, first, last, 8 * nb.get_num_threads())
     n = int(labels.max()) if count is None else count
     added = np.zeros(n + 1, dtype=np.int64)
     if total:

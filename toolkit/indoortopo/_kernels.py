@@ -15,6 +15,8 @@ start warm.
 
 import numba as nb
 import numpy as np
+
+from . import _bands
 try:  # an LLVM cttz intrinsic; numba keeps it outside its public API, so fall back to a loop
     from numba.cpython.unsafe.numbers import trailing_zeros
 except ImportError:  # pragma: no cover - numba versions without it
@@ -213,12 +215,14 @@ def _count_flat(codes):
 _SCAN = 32  # columns per block when the flat pixels of a row are collected
 
 
-@_pjit
-def _ascent(hp, code, labels):
-    """Fill the ascent direction codes; return the flat pixels.
+@_jit
+def _ascent(hp, code, labels, nflat, r0, r1):
+    """Fill the ascent direction codes of rows ``r0:r1``; their numbers of flat pixels into ``nflat``.
 
-    ``code`` (uint8) and ``labels`` (int32, zeroed; left zeroed) are flat
-    arrays of ``hp.size`` entries.  The code of a free pixel is the
+    ``code`` (uint8) and ``labels`` (int32, zeroed) are flat arrays of
+    ``hp.size`` entries; the columns of a row's flat pixels are kept at the
+    start of its label row, for :func:`_flat_pixels`, which lists them and
+    zeroes them again.  The code of a free pixel is the
     direction of its highest strictly higher neighbour (the first on ties);
     pixels without one (``FLAT``) are listed in scan order.  A row is coded
     by :func:`_code_row`; its flat pixels are then picked from the blocks of
@@ -228,20 +232,19 @@ def _ascent(hp, code, labels):
     rows, cols = hp.shape
     code2 = code.reshape(rows, cols)
     labels2 = labels.reshape(rows, cols)
-    nflat = np.zeros(rows, dtype=np.int64)
-    for r in nb.prange(rows):
+    for r in range(r0, r1):  # bands of rows in threads (see _bands)
         nflat[r] = _ascent_row(hp, code2[r], labels2[r], r)
-    start = np.zeros(rows + 1, dtype=np.int64)
-    for r in range(rows):
-        start[r + 1] = start[r] + nflat[r]
-    flat = np.empty(start[rows], dtype=np.int64)
-    for r in nb.prange(rows):
+
+
+@_jit
+def _flat_pixels(labels, cols, nflat, start, flat, r0, r1):
+    """The flat pixels of rows ``r0:r1`` (see :func:`_ascent`) into ``flat`` from ``start[r]``, in scan order."""
+    for r in range(r0, r1):
         base = r * cols
         j = start[r]
         for t in range(nflat[r]):
             flat[j + t] = base + labels[base + t]
             labels[base + t] = 0
-    return flat
 
 
 @_jit
@@ -289,9 +292,15 @@ def kernel_basins(hp):
     # takes fresh pages from calloc, which come zeroed at no extra cost
     code = np.empty(rows * cols, dtype=np.uint8)
     labels = np.zeros(rows * cols, dtype=np.int32)
-    flat = _ascent(hp, code, labels)
+    nflat = np.zeros(rows, dtype=np.int64)
+    _bands.run(_ascent, rows, hp, code, labels, nflat)
+    start = np.zeros(rows + 1, dtype=np.int64)
+    np.cumsum(nflat, out=start[1:])
+    flat = np.empty(start[rows], dtype=np.int64)
+    _bands.run(_flat_pixels, rows, labels, cols, nflat, start, flat)
     kh, ks, kr = _label_kernels(hp, code, labels, flat)
-    _follow_chains(code, labels, cols, nb.get_num_threads())
+    nstrips = nb.get_num_threads()
+    _bands.run(_follow_chains, max(1, min(nstrips, rows - 2)), code, labels, cols, nstrips)
     return labels.reshape(rows, cols), kh, ks, kr
 
 
@@ -404,11 +413,12 @@ def _label_kernels(hp, code, labels, flat):
 _CHAIN = 4096  # ascent steps remembered per chain; longer chains are walked twice
 
 
-@_pjit
-def _follow_chains(code, labels, cols, nstrips):
+@_jit
+def _follow_chains(code, labels, cols, nstrips, t0, t1):
     """Give every unlabelled free pixel the label at the end of its ascent chain.
 
-    The inner rows are cut into ``nstrips`` strips, done in parallel.  A
+    The inner rows are cut into ``nstrips`` strips, ``t0:t1`` of them done here (bands of strips run
+    in threads, see :mod:`indoortopo._bands`).  A
     forward pass over a strip gives each pixel the label of its ascent
     neighbour where that is already known (which settles most pixels whose
     chain goes up or left); a backward pass then walks the chain of every
@@ -424,7 +434,7 @@ def _follow_chains(code, labels, cols, nstrips):
     rows = labels.shape[0] // cols
     n = rows - 2
     s = max(1, min(nstrips, n))
-    for t in nb.prange(s):
+    for t in range(t0, t1):
         a = np.uint64((1 + (n * t) // s) * cols)
         b = np.uint64((1 + (n * (t + 1)) // s) * cols)
         stack = np.empty(_CHAIN, dtype=np.uint64)
@@ -557,7 +567,7 @@ def basin_tables(lp, hp, offset, nthreads, cap=None):
     buf = np.empty((nb_, 5, cap), dtype=np.int64)
     counts = np.empty(rows, dtype=np.int64)
     npair = np.zeros(nb_, dtype=np.int64)
-    _basin_tables(lp, hp, offset, table, buf, counts, npair)
+    _bands.run(_basin_tables, nb_, lp, hp, offset, table, buf, counts, npair)
     if npair.max() > cap:
         a, b, level, p, q = basin_boundaries(lp, hp, counts)
     else:
@@ -654,9 +664,9 @@ def _segment_starts(lr, hr, flags):
         f[j] = (l2[j] != l1[j]) | ((l1[j] == l0[j]) & (h2[j] - h1[j] != h1[j] - h0[j]))
 
 
-@_pjit
-def _basin_tables(lp, hp, offset, table, buf, counts, npair):
-    """The pass behind :func:`basin_tables`, one band of rows per entry of ``table``.
+@_jit
+def _basin_tables(lp, hp, offset, table, buf, counts, npair, t0, t1):
+    """The pass behind :func:`basin_tables`, one band of rows per entry ``t0:t1`` of ``table``.
 
     A row is cut into segments of one label along which the height changes
     by a constant step (-1, 0 or +1: chessboard heights of neighbours
@@ -672,7 +682,7 @@ def _basin_tables(lp, hp, offset, table, buf, counts, npair):
     of eight counts that hold any.  Indices into rows are unsigned where
     that spares numba's checks for negative indices.
     """
-    for t in nb.prange(table.shape[0]):
+    for t in range(t0, t1):  # the bands in threads (see _bands): no parallel loop to compile
         _basin_band(lp, hp, offset, table, buf, counts, npair, t)
 
 

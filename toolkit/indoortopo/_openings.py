@@ -43,6 +43,7 @@ import sys
 import numba as nb
 import numpy as np
 
+from . import _bands
 from ._runs import _ONES, _skip, _words, components
 
 __all__ = []
@@ -234,16 +235,17 @@ def _chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond,
     """
     found = np.empty((nlines, npos // max(lmin, 1) + 1, 2), dtype=np.int64)  # untouched pages cost nothing
     count = np.zeros(nlines, dtype=np.int64)
-    _find_chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond, front, found, count)
+    _bands.run(_find_chords, nlines, flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond, front,
+               found, count)
     line = np.repeat(np.arange(nlines, dtype=np.int64), count)
     slot = np.arange(line.size) - np.repeat(np.cumsum(count) - count, count)
     return np.c_[line, found[line, slot]]
 
 
-@_pjit
-def _find_chords(flat, words, stride, rows, cols, lmin, lmax, reach, depth, beyond, front, found, count):
-    """Record the accepted chords of every row of the mask in ``found`` and ``count`` (see :func:`_chords`)."""
-    for y in nb.prange(rows):
+@_jit
+def _find_chords(flat, words, stride, rows, cols, lmin, lmax, reach, depth, beyond, front, found, count, y0, y1):
+    """Record the accepted chords of rows ``y0:y1`` of the mask in ``found`` and ``count`` (see :func:`_chords`)."""
+    for y in range(y0, y1):  # bands of rows in threads (see _bands)
         p = y * stride
         end = p + cols
         while p < end:

@@ -867,7 +867,7 @@ def _warm_up(numba_threads=1):
     from ._validate import Progress
     from .io import floorplan_from_array
     from .jobs import rooms_job
-    _compile.prepare("rooms", Progress(None), processes=1)  # in this worker: no processes of its own
+    _compile.prepare("scan", Progress(None), processes=1)  # in this worker: no processes of its own
     free = np.zeros((7, 13), bool)
     free[1:6, 1:6] = free[1:6, 7:12] = True
     free[3, 6] = True
@@ -1154,7 +1154,7 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
         if scheduler is None:  # local workers share this machine's cache: compile it once, here
             from . import _compile
             from ._validate import Progress
-            _compile.prepare("rooms", Progress(progress))
+            _compile.prepare("scan", Progress(progress))  # a batch may hold scans
         client, cluster = _connect(scheduler, workers, memory_limit, threads_per_worker, dashboard)
         try:
             n_workers, link, cancelled = _run_on(client, out, todo, outcomes, hot_opts, numba_threads,

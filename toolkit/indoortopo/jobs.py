@@ -13,7 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _compile, vector
+from . import _compile
 from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
@@ -37,6 +37,12 @@ def _check_plan(plan):
     memory_check(plan.shape, BYTES_PER_PIXEL, what=f"the rooms job on {plan.source}")
 
 
+def _vector():
+    """:mod:`indoortopo.vector`, imported with its geopandas when a job's layers are first built."""
+    from . import vector
+    return vector
+
+
 @dataclass(frozen=True, eq=False)
 class PyramidResult:
     """Result of :func:`pyramid_job`: the pyramid and, if asked, components at ``tau``."""
@@ -50,7 +56,7 @@ class PyramidResult:
         """GeoDataFrame of component polygons (None without ``tau``)."""
         if self.components is None:
             return None
-        return vector.component_layer(self.components, transform=self.plan.transform,
+        return _vector().component_layer(self.components, transform=self.plan.transform,
                                       crs=self.plan.crs)
 
 
@@ -85,11 +91,11 @@ class RoomsResult:
     def layers(self):
         if self._progress:
             self._progress(0.9, "vectorising rooms, doors and adjacency")
-        return vector.room_layers(self.rooms, transform=self.plan.transform, crs=self.plan.crs)
+        return _vector().room_layers(self.rooms, transform=self.plan.transform, crs=self.plan.crs)
 
     @cached_property
     def tree_layers(self):
-        return vector.tree_layers(self.tree, transform=self.plan.transform, crs=self.plan.crs)
+        return _vector().tree_layers(self.tree, transform=self.plan.transform, crs=self.plan.crs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +109,7 @@ class TreeResult:
     @cached_property
     def tree_layers(self):
         """``nodes`` (points) and ``links`` (lines) of the tree as GeoDataFrames."""
-        return vector.tree_layers(self.tree, transform=self.plan.transform, crs=self.plan.crs)
+        return _vector().tree_layers(self.tree, transform=self.plan.transform, crs=self.plan.crs)
 
 
 def tree_job(plan, *, progress=None):
@@ -216,7 +222,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None,
     if what:
         _check_needs_pixel_size(method, what)  # before the work, not after the tree
     prog = Progress(progress)
-    _compile.prepare("rooms", prog)
+    _compile.prepare("scan" if scan else "rooms", prog)
     prog(0.0, "computing heights")
     if pyramid is not None and (not isinstance(pyramid, Pyramid) or pyramid.shape != plan.shape):
         raise ArgumentError("pyramid must be the Pyramid of this plan (same shape)")

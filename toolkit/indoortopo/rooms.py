@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import _doorways, _kernels, _methods, _validate
+from . import _bands, _doorways, _kernels, _methods, _validate
 from .pyramid import Pyramid, contraction_pyramid
 from .tree import ComponentTree, component_tree
 
@@ -452,9 +452,9 @@ def _doors(tree, lut, n, fp, hp):
     cand = np.flatnonzero(cand)
     cand = cand[np.argsort(piece[cand], kind="stable")]
     cstart = np.r_[0, np.cumsum(np.bincount(piece[cand], minlength=nd))]
-    ends = _doorways.door_lines(fp, hp, rows[cand] + 0.5, cols[cand] + 0.5, cstart,
-                                _ridge_boxes(rows[by_piece], cols[by_piece], bounds, clearance, fp.shape),
-                                _ANGLES)
+    ends = np.zeros((nd, 2, 2))
+    _bands.run(_doorways.door_lines, nd, fp, hp, rows[cand] + 0.5, cols[cand] + 0.5, cstart,
+               _ridge_boxes(rows[by_piece], cols[by_piece], bounds, clearance, fp.shape), _ANGLES, ends)
     pkey = key[by_piece][bounds]
     return Doors(
         room_a=(pkey // (n + 1)).astype(np.int32), room_b=(pkey % (n + 1)).astype(np.int32),
