@@ -58,7 +58,7 @@ def pairs(router, n, rng, min_dist=0.25):
             continue
         if np.hypot(rr[i] - rr[j], cc[i] - cc[j]) < min_dist * max(rows, cols):
             continue
-        if router._parts[rr[i], cc[i]] != router._parts[rr[j], cc[j]]:
+        if router.parts[rr[i], cc[i]] != router._parts[rr[j], cc[j]]:
             continue
         t = router.transform
         pt = lambda r, c: (t.a * (c + 0.5) + t.b * (r + 0.5) + t.c, t.d * (c + 0.5) + t.e * (r + 0.5) + t.f)

@@ -70,7 +70,7 @@ def main():
         while done < args.pairs and tries < 20 * args.pairs:
             tries += 1
             i, j = rng.integers(rr.size, size=2)
-            if r._parts[rr[i], cc[i]] != r._parts[rr[j], cc[j]]:
+            if r.parts[rr[i], cc[i]] != r.parts[rr[j], cc[j]]:
                 continue
             a = (t.a * (cc[i] + 0.5) + t.c, t.e * (rr[i] + 0.5) + t.f)
             b = (t.a * (cc[j] + 0.5) + t.c, t.e * (rr[j] + 0.5) + t.f)

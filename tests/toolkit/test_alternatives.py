@@ -478,7 +478,7 @@ def _classes_within(router, a, b, bound, rays):
             rr, cc = r + dr, c + dc
             if 0 <= rr < rows and 0 <= cc < cols and free[rr, cc] and \
                     not (dr and dc and not (free[r + dr, c] and free[r, c + dc])):
-                yield router._wtab[k, h[p] + h[rr, cc]], (rr, cc)
+                yield router.weights[k, h[p] + h[rr, cc]], (rr, cc)
 
     dist, heap = {b: 0.0}, [(0.0, b)]
     while heap:

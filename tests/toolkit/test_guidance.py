@@ -339,7 +339,7 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
     done = 0
     for _ in range(24):
         i, j = rng.integers(rr.size, size=2)
-        if r._parts[rr[i], cc[i]] != r._parts[rr[j], cc[j]]:
+        if r.parts[rr[i], cc[i]] != r.parts[rr[j], cc[j]]:
             continue
         route = r.route(_pt(t, cc[i] + 0.5, rr[i] + 0.5), _pt(t, cc[j] + 0.5, rr[j] + 0.5))
         if route.length < 2 * MIN_LENGTH:

@@ -214,7 +214,7 @@ def test_costs_equal_edge_sums_and_scipy_on_random_plans(weighting, corner_cutti
     router = Router(pyr, transform=t, weighting=weighting, corner_cutting=corner_cutting)
     graph, index = reference_graph(free, pyr.height, (0.5, 0.3), weighting, corner_cutting)
     rr, cc = np.nonzero(free)
-    parts = router._parts
+    parts = router.parts
     checked = 0
     for i in rng.integers(0, rr.size, 6):
         dist = dijkstra(graph, indices=int(index[rr[i], cc[i]]))

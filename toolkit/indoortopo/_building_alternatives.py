@@ -180,12 +180,12 @@ def _graph(br, prep):
     rs, rg = br.router(fs), br.router(fg)
     adj = {"S": [], "G": []}
     if fs == fg:
-        w = _at(d_s, rs, pg)
+        w = _at(d_s, pg)
         if math.isfinite(w):
             adj["S"].append(("G", w))
     for c in b.connectors_on(fs):
         if br._usable(c):
-            w = _at(d_s, rs, b.access(c, fs))
+            w = _at(d_s, b.access(c, fs))
             if math.isfinite(w):
                 adj["S"].append((("w", c, fs), w))
     for conn in b.connectors:
@@ -201,7 +201,7 @@ def _graph(br, prep):
                 if c2 != c and br._usable(c2) and math.isfinite(m[(c, c2)]):
                     out.append((("w", c2, f), m[(c, c2)]))
             if f == fg:
-                w = _at(d_g, rg, b.access(c, f))
+                w = _at(d_g, b.access(c, f))
                 if math.isfinite(w):
                     out.append(("G", w))
             adj[("r", c, f)] = out
@@ -303,9 +303,9 @@ def _leg_edges(br, leg):
     if leg.route is None:
         return np.empty(0, np.int64), np.empty(0, np.float64), None
     r = br.router(leg.floor)
-    w, n = r._width, r._hp.shape[0]
+    n = r.padded_heights.shape[0]
     px = leg.route.pixels
-    flat = (px[:, 0].astype(np.int64) + 1) * w + px[:, 1] + 1
+    flat = r.flat_index(px)
     a, z = flat[:-1], flat[1:]
     return np.minimum(a, z) * n + np.maximum(a, z), np.diff(leg.route.distance), px
 

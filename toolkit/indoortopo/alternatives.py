@@ -280,15 +280,15 @@ class _Workspace:
     def __init__(self, router):
         self.router = router
         self.lock = threading.Lock()
-        hp = router._hp
+        hp = router.padded_heights
         n = hp.shape[0]
         self.n = n
         n_free = int(np.count_nonzero(hp))
-        itype = router._pool_node.dtype
+        itype = router.index_dtype
         self.itype = itype
         self.pool = 2 * n_free + 1024
         self.trees = []  # [(dist, parent, pool_node, pool_next)] grown on demand
-        self.head = np.full(router._nbuckets, -1, dtype=itype)
+        self.head = np.full(router.n_buckets, -1, dtype=itype)
         self.pm = None
         self.range0 = (0, -1)
         self.allow = None
@@ -296,7 +296,6 @@ class _Workspace:
         self.no_lab = np.empty(0, np.int32)
         self.labels = {}
         self.rooms = None
-        self.wtabs = {}
         self.obstacles_cache = {}
         self.mark = None
         self.stamp = 0
@@ -315,7 +314,8 @@ class _Workspace:
     def band(self, path, radius, cap=0):
         """Flat indices of the band of ``radius`` pixels around ``path`` (-1: clearance up to ``cap``)."""
         r = self.router
-        return _ak.band_pixels(r._hp, r._width, path, radius, cap, self.mark, self.next_stamp())
+        return _ak.band_pixels(r.padded_heights, r.padded_width, path, radius, cap, self.mark,
+                               self.next_stamp())
 
     def obstacles(self, min_px):
         """(row, col) of the ray start of every obstacle of at least ``min_px`` blocked pixels.
@@ -349,23 +349,10 @@ class _Workspace:
 
     def tree(self, i):
         while len(self.trees) <= i:
-            hp = self.router._hp
+            hp = self.router.padded_heights
             self.trees.append([np.where(hp > 0, np.inf, -np.inf), np.zeros(self.n, np.uint8),
                                np.empty(self.pool, self.itype), np.empty(self.pool, self.itype)])
         return self.trees[i]
-
-    def wtab(self, weighting):
-        """(wtab, delta) of a weighting on this router's geometry."""
-        r = self.router
-        if weighting == r.weighting:
-            return r._wtab, r._delta
-        if weighting not in self.wtabs:
-            s = np.arange(2 * r.pyramid.levels + 1, dtype=np.float64)
-            s[:2] = 2.0
-            factor = np.ones_like(s) if weighting == "plain" else 1.0 / s
-            wtab = np.ascontiguousarray(r.step_length[:, None] * factor[None, :])
-            self.wtabs[weighting] = (wtab, float(wtab[:, 2:].min()) * (1.0 - 2.0 ** -20))
-        return self.wtabs[weighting]
 
     def flat_labels(self, tau):
         """Threshold-component labels of layer ``tau`` on the padded flat grid, and their count."""
@@ -408,7 +395,7 @@ class _Workspace:
         while True:
             try:
                 found, lo, hi, settled, gd = _ak.search(
-                    r._hp, wtab, r._width, src, dst, factor, bound, 1.0 / delta, nbuckets,
+                    r.padded_heights, wtab, r.padded_width, src, dst, factor, bound, 1.0 / delta, nbuckets,
                     r.corner_cutting, empty_f if pm is None else pm,
                     empty_i if lab is None else lab, empty_f if cm is None else cm,
                     self.no_allow if allow is None else allow,
@@ -476,7 +463,7 @@ class _Query:
         self.sliver = sliver
         self.checks = 0
         self.settled = 0
-        w = router._width
+        w = router.padded_width
         off = np.array([-w, -w + 1, 1, w + 1, w, w - 1, -1, -w - 1])
         order = np.argsort(off)
         self.off_sorted, self.off_code = off[order], order
@@ -484,7 +471,7 @@ class _Query:
     def make(self, path, iteration):
         r = self.r
         c = _Candidate(path, iteration)
-        c.cum = _ak.path_cost(r._hp, r._wtab, r._width, path)
+        c.cum = _ak.path_cost(r.padded_heights, r.weights, r.padded_width, path)
         c.cost = float(c.cum[-1])
         d = np.diff(path)
         codes = self.off_code[np.searchsorted(self.off_sorted, d)]
@@ -493,9 +480,7 @@ class _Query:
         c.edges = np.minimum(path[:-1], path[1:]) * self.ws.n + np.maximum(path[:-1], path[1:])
         c.comps = _runs(self.lab[path])
         c.rooms = _runs(self.room_flat[path]) if self.room_flat is not None else ()
-        w = r._width
-        c.hsig = tuple(int(v) for v in h_signature(np.stack([path // w - 1, path % w - 1], axis=1),
-                                                   self.rays))
+        c.hsig = tuple(int(v) for v in h_signature(r.pixels_of(path), self.rays))
         if self.room_flat is not None:
             # rooms the route really crosses: a sliver (a corner cut, a few pixels) does not count
             ids, n = np.unique(self.room_flat[path], return_counts=True)
@@ -540,8 +525,7 @@ class _Query:
             sub = cum[b] - cum[a]
             r = self.r
             # tree 2: free whenever a selection runs (trees 0 and 1 may hold the search trees)
-            found, _, _, settled, d = self.ws.run(2, r._wtab, r._delta, int(c.path[a]),
-                                                  int(c.path[b]))
+            found, _, _, settled, d = self.ws.run(2, *r.weight_table(), int(c.path[a]), int(c.path[b]))
             self.checks += 1
             self.settled += settled
             if found and d < sub * (1 - _TIE):
@@ -796,15 +780,15 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
         if ws.allow is None:
             ws.allow = np.zeros(ws.n, np.uint8)
         # phase 1: the optimal route (forward search up to the goal, tree kept)
-        _, flo, fhi, s1, d = ws.run(0, r._wtab, r._delta, src, dst, keep=True)
+        _, flo, fhi, s1, d = ws.run(0, *r.weight_table(), src, dst, keep=True)
         ws.range0 = (flo, fhi)
         try:
             q.settled += s1
-            path0 = _rk.trace(ws.tree(0)[1], r._width, src, dst)
+            path0 = _rk.trace(ws.tree(0)[1], r.padded_width, src, dst)
             first = q.make(path0, 1 if method.startswith("penalty") else 0)
             first.local_opt = 1.0  # an optimal route: every subpath is a shortest path
-            shortest = router._make_route(path0, first.cost, points,
-                                          np.array([0, path0.size - 1]), s1)
+            shortest = router.route_from_path(path0, cost=first.cost, points=points,
+                                              waypoint_index=np.array([0, path0.size - 1]), settled=s1)
             pool = [first]
             t_cost = local_t * first.cost
             sel = dict(k=k, distinct=name, jaccard=jaccard, max_stretch=max_stretch,
@@ -835,8 +819,9 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
             q.local_opt(c, t_cost, first)
     routes = []
     for i, c in enumerate(chosen):
-        route = shortest if i == 0 else router._make_route(
-            c.path, c.cost, points, np.array([0, c.path.shape[0] - 1], np.int64), 0)
+        route = shortest if i == 0 else router.route_from_path(
+            c.path, cost=c.cost, points=points,
+            waypoint_index=np.array([0, c.path.shape[0] - 1], np.int64))
         others = np.delete(share[i], i)
         routes.append(Alternative(
             route=route, rank=i + 1, method=method, iteration=c.iteration,
@@ -854,22 +839,8 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
 
 def _ends(router, start, goal):
     """Points, and flat indices of the snapped start and goal (the checks of Router.route)."""
-    from .routing import _fmt, _point
-    points = [_point(start, "start"), _point(goal, "goal")]
-    a, b = router.snap(points[0], "start"), router.snap(points[1], "goal")
-    if router._parts[a] != router._parts[b]:
-        how = ("" if router.corner_cutting else
-               "; without corner cutting, areas touching only at a pixel corner are separate")
-        raise ArgumentError(
-            f"goal {_fmt(points[1])} cannot be reached from start {_fmt(points[0])}: they are in "
-            f"different connected parts of the walkable space{how}; check the plan for closed "
-            "doors or gaps, or move the point")
-    if a == b:
-        raise ArgumentError(
-            f"start {_fmt(points[0])} and goal {_fmt(points[1])} snap to the same pixel "
-            f"(row {a[0]}, col {a[1]}); there is nothing to route")
-    w = router._width
-    return tuple(points), (a[0] + 1) * w + a[1] + 1, (b[0] + 1) * w + b[1] + 1
+    points, (a, b) = router.snap_points(start, goal)
+    return points, router.flat_index(a), router.flat_index(b)
 
 
 def _corridor(q, wtab, delta, phase1, bound):
@@ -895,7 +866,7 @@ def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, ra
         ws.pm = np.ones(ws.n, np.float64)
     ws.next_stamp()  # the visit marks exist
     pm, allow = ws.pm, ws.allow
-    blo, bhi, _, _ = _corridor(q, r._wtab, r._delta, phase1, bound)
+    blo, bhi, _, _ = _corridor(q, *r.weight_table(), phase1, bound)
     db = ws.tree(1)[0]
     lab, count = ws.flat_labels(q.tau)
     cm = np.ones(count + 1, np.float64)
@@ -927,10 +898,10 @@ def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, ra
             # prune with the exact unpenalised distance to the goal (a lower bound of the
             # penalised one) against the penalised cost of the best candidate so far
             lab_ = lab if topology else None
-            ub = min(_ak.penalised_cost(r._hp, r._wtab, r._width, x.path, pm,
+            ub = min(_ak.penalised_cost(r.padded_heights, r.weights, r.padded_width, x.path, pm,
                                         lab if topology else ws.no_lab, cm) for x in pool)
             found, lo, hi, settled, _ = ws.run(
-                2, r._wtab, r._delta, q.src, q.dst, max_factor=pmax * cmax, pm=pm,
+                2, *r.weight_table(), q.src, q.dst, max_factor=pmax * cmax, pm=pm,
                 lab=lab_, cm=cm if topology else None, allow=allow, other=db,
                 bound=ub * (1 + _TIE), keep=True)
             searches += 1
@@ -938,7 +909,7 @@ def _penalty(q, pool, phase1, *, topology, penalty, max_iterations, patience, ra
             if not found:  # pragma: no cover - the mask always holds the optimal route
                 ws.release(2, lo, hi)
                 break
-            path = _rk.trace(ws.tree(2)[1], r._width, q.src, q.dst)
+            path = _rk.trace(ws.tree(2)[1], r.padded_width, q.src, q.dst)
             ws.release(2, lo, hi)
             c = q.make(path, searches)
             pool.append(c)
@@ -965,8 +936,8 @@ def _refine(q, c, radius):
     idx = ws.band(c.path, radius)
     allow[idx] = 1
     try:
-        found, lo, hi, settled, _ = ws.run(2, r._wtab, r._delta, q.src, q.dst, allow=allow, keep=True)
-        path = _rk.trace(ws.tree(2)[1], r._width, q.src, q.dst) if found else None
+        found, lo, hi, settled, _ = ws.run(2, *r.weight_table(), q.src, q.dst, allow=allow, keep=True)
+        path = _rk.trace(ws.tree(2)[1], r.padded_width, q.src, q.dst) if found else None
         ws.release(2, lo, hi)
     finally:
         allow[idx] = 0
@@ -980,12 +951,12 @@ def _refine(q, c, radius):
 
 def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, radius):
     r, ws = q.r, q.ws
-    wtab, delta = ws.wtab(weighting)
+    wtab, delta = r.weight_table(weighting)
     searches = 1
     flo, fhi, d = phase1
     prog(0.2, "backward tree")
     if weighting != "plain" or r.weighting == "plain":
-        if wtab is not r._wtab:  # the trees need the optimal cost in their own weighting
+        if wtab is not r.weights:  # the trees need the optimal cost in their own weighting
             ws.release(0, flo, fhi)
             _, flo, fhi, s1, d = ws.run(0, wtab, delta, q.src, q.dst, keep=True)
             ws.range0 = (flo, fhi)
@@ -1002,7 +973,7 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
         ws.range0 = (0, -1)
         sl = r.step_length
         hstep = np.array([sl[0], sl[2], sl[1]], np.float64) * (1.0 - 1e-12)
-        upper = float(_ak.path_cost(r._hp, wtab, r._width, pool[0].path)[-1])
+        upper = float(_ak.path_cost(r.padded_heights, wtab, r.padded_width, pool[0].path)[-1])
         _, blo, bhi, s2, d = ws.run(1, wtab, delta, q.dst, q.src, factor=bound * (1 + _TIE),
                                     bound=bound * upper * (1 + _TIE), hsrc=q.src, hstep=hstep,
                                     keep=True)
@@ -1021,7 +992,7 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
         df, pf = ws.tree(0)[0], ws.tree(0)[1]
         db, pb = ws.tree(1)[0], ws.tree(1)[1]
         lo, hi = max(flo, blo), min(fhi, bhi)
-        first, last, edges, pcost, vcost = _ak.plateaus(df, pf, db, pb, r._width, lo, hi, limit,
+        first, last, edges, pcost, vcost = _ak.plateaus(df, pf, db, pb, r.padded_width, lo, hi, limit,
                                                         q.src, q.dst)
         order = np.argsort(-pcost, kind="stable")[:max_candidates]
         prog(0.7, f"{first.shape[0]} plateaus")
@@ -1030,11 +1001,11 @@ def _plateau(q, pool, phase1, *, weighting, bound, max_candidates, sel, prog, ra
         refined = 0
         for rank, i in enumerate(order, start=1):
             b = int(last[i])
-            fwd = _rk.trace(pf, r._width, q.src, b)
-            back = _rk.trace(pb, r._width, q.dst, b)[::-1]
+            fwd = _rk.trace(pf, r.padded_width, q.src, b)
+            back = _rk.trace(pb, r.padded_width, q.dst, b)[::-1]
             c = q.make(np.concatenate([fwd, back[1:]]), rank)
             limit_cost = (sel["max_stretch"] or math.inf) * pool[0].cost * (1 + _TIE)
-            if wtab is not r._wtab and c.key not in seen and c.cost > limit_cost \
+            if wtab is not r.weights and c.key not in seen and c.cost > limit_cost \
                     and refined < sel["k"] - 1:
                 # a plain-weighted via path hugs the walls: pull it to the middle of its
                 # corridors by a search of the router's weighting in a band around it (only

@@ -93,7 +93,6 @@ import numpy as np
 from shapely.geometry import LineString, Point, Polygon, shape
 
 from . import _align
-from . import _routing_kernels as _rk
 from . import _validate
 from ._building_alternatives import (
     ALTERNATIVE_METHODS,
@@ -1207,34 +1206,9 @@ def _node_point(value, name):
     return x, y, str(f)
 
 
-def _full_search(router, rc):
-    """Distances (cost) from pixel ``rc`` to every pixel, as a padded flat array (nan = unreached)."""
-    w = router._width
-    src = (rc[0] + 1) * w + (rc[1] + 1)
-    with router._lock:
-        while True:
-            try:
-                found, lo, hi, settled = _rk.bucket_dijkstra(
-                    router._hp, router._wtab, w, src, -1, 1.0 / router._delta, router._nbuckets,
-                    router.corner_cutting, router._dist, router._parent, router._head,
-                    router._pool_node, router._pool_next)
-            except BaseException:  # pragma: no cover
-                _rk.reset(router._dist, router._head, 0, router._dist.shape[0] - 1)
-                raise
-            if settled >= 0:
-                break
-            _rk.reset(router._dist, router._head, lo, hi)
-            size = 2 * router._pool_node.shape[0]
-            router._pool_node = np.empty(size, dtype=router._pool_node.dtype)
-            router._pool_next = np.empty(size, dtype=router._pool_next.dtype)
-        d = router._dist
-        out = np.where((d <= 0) & np.isfinite(d), -d, np.nan)
-        _rk.reset(d, router._head, lo, hi)
-    return out
-
-
-def _at(dist, router, rc):
-    v = dist[(rc[0] + 1) * router._width + (rc[1] + 1)]
+def _at(dist, rc):
+    """Cost at pixel ``rc`` of :meth:`Router.distances_from` costs (inf where unreached)."""
+    v = dist[rc[0], rc[1]]
     return math.inf if np.isnan(v) else float(v)
 
 
@@ -1303,9 +1277,9 @@ class BuildingRouter:
             ids = self.building.connectors_on(floor_id)
             m = {}
             for a in ids:
-                dist = _full_search(r, self.building.access(a, floor_id))
+                dist = r.distances_from(self.building.access(a, floor_id))
                 for b in ids:
-                    m[(a, b)] = _at(dist, r, self.building.access(b, floor_id))
+                    m[(a, b)] = _at(dist, self.building.access(b, floor_id))
             self._matrix[floor_id] = m
         return self._matrix[floor_id]
 
@@ -1427,7 +1401,7 @@ class BuildingRouter:
                         + ("" if not self.step_free else ", or route without step_free")
                         + (f", or move {name} to a floor with a{sf} connector" if who else ""))
         return dict(a=a, z=z, names=(name_a, name_z), fs=fs, fg=fg, ps=ps, pg=pg,
-                    d_s=_full_search(rs, ps), d_g=_full_search(rg, pg))
+                    d_s=rs.distances_from(ps), d_g=rg.distances_from(pg))
 
     def _path(self, prep):
         """Nodes ("S", (connector, floor) ..., "G") of the cheapest route of a prepared query."""
@@ -1473,12 +1447,12 @@ class BuildingRouter:
         b = self.building
         if u == "S":
             if fs == fg:
-                w = _at(d_s, self.router(fs), pg)
+                w = _at(d_s, pg)
                 if math.isfinite(w):
                     yield "G", w
             for c in b.connectors_on(fs):
                 if self._usable(c):
-                    w = _at(d_s, self.router(fs), b.access(c, fs))
+                    w = _at(d_s, b.access(c, fs))
                     if math.isfinite(w):
                         yield (c, fs), w
             return
@@ -1495,7 +1469,7 @@ class BuildingRouter:
                 if math.isfinite(w):
                     yield (c2, f), w
         if f == fg:
-            w = _at(d_g, self.router(fg), b.access(c, f))
+            w = _at(d_g, b.access(c, f))
             if math.isfinite(w):
                 yield "G", w
 

@@ -240,6 +240,21 @@ def _positive(value, name, *, allow_none=True):
     return float(value)
 
 
+def _weight_table(step_length, levels, weighting, blend):
+    """``(table, bucket_width)`` of a weighting: ``table[k, s]`` for a step in direction ``k``
+    between two pixels whose heights sum to ``s``, shape (8, 2 * levels + 1)."""
+    s = np.arange(2 * levels + 1, dtype=np.float64)
+    s[:2] = 2.0  # sums below 2 never occur (free pixels have height >= 1)
+    if weighting == "plain":
+        factor = np.ones_like(s)
+    elif weighting == "height":
+        factor = 1.0 / s
+    else:
+        factor = (1.0 - blend) + 2.0 * blend / s
+    table = np.ascontiguousarray(step_length[:, None] * factor[None, :])
+    return table, float(table[:, 2:].min()) * (1.0 - 2.0 ** -20)
+
+
 # ---------------------------------------------------------------------------
 # Router
 # ---------------------------------------------------------------------------
@@ -372,20 +387,9 @@ class Router:
         tol = 5 * float(max(math.hypot(a, d), math.hypot(b, e)))
         self.snap_tolerance = tol if snap_tolerance is None else _positive(snap_tolerance, "snap_tolerance")
         self._inverse = ~transform
-        # weight table: wtab[k, s] for a step in direction k between heights summing to s
-        s = np.arange(2 * pyramid.levels + 1, dtype=np.float64)
-        s[:2] = 2.0  # sums below 2 never occur (free pixels have height >= 1)
-        if weighting == "plain":
-            factor = np.ones_like(s)
-        elif weighting == "height":
-            factor = 1.0 / s
-        else:
-            factor = (1.0 - blend) + 2.0 * blend / s
-        self._wtab = np.ascontiguousarray(self.step_length[:, None] * factor[None, :])
-        used = self._wtab[:, 2:]
-        w_min, w_max = float(used.min()), float(used.max())
-        self._delta = w_min * (1.0 - 2.0 ** -20)
-        self._nbuckets = int(w_max / self._delta) + 2
+        self._wtab, self._delta = _weight_table(self.step_length, pyramid.levels, weighting, blend)
+        self._wtabs = {weighting: (self._wtab, self._delta)}
+        self._nbuckets = int(float(self._wtab[:, 2:].max()) / self._delta) + 2
         hp = pyramid._padded
         self._width = hp.shape[1]
         self._hp = hp.reshape(-1)
@@ -493,6 +497,62 @@ class Router:
             a different connected part of the free space than the start, or
             a route that would be a single pixel.
         """
+        points, snapped = self.snap_points(start, goal, via=via)
+        names = ["start"] + [f"via point {i + 1}" for i in range(len(points) - 2)] + ["goal"]
+        w = self._width
+        flat = [(r + 1) * w + (c + 1) for r, c in snapped]
+        pieces, cost, settled = [np.array([flat[0]], dtype=np.int64)], 0.0, 0
+        index = [0]
+        with self._lock:
+            for i in range(1, len(flat)):
+                if flat[i] == flat[i - 1]:
+                    index.append(index[-1])
+                    continue
+                found, lo, hi, n_settled, leg_cost, leg = self._search(flat[i - 1], flat[i])
+                if not found:  # pragma: no cover - excluded by the part check
+                    raise ArgumentError(f"{names[i]} {_fmt(points[i])} cannot be reached")
+                settled += n_settled
+                cost += leg_cost
+                pieces.append(leg[1:])
+                index.append(index[-1] + leg.shape[0] - 1)
+        path = np.concatenate(pieces)
+        return self.route_from_path(path, cost=cost, points=points,
+                                    waypoint_index=np.array(index, dtype=np.int64), settled=settled)
+
+    def snap_points(self, start, goal, *, via=()):
+        """The checked map points of a query and the pixels they snap to.
+
+        The checks of :meth:`route` before it searches: every point is a
+        pair of finite numbers that :meth:`snap` places on a free pixel,
+        all of them in the start's connected part of the free space, and
+        not all on one pixel.
+
+        Parameters
+        ----------
+        start, goal : (float, float)
+            Map coordinates (x, y) in the plan's CRS.
+        via : sequence of (float, float)
+            Waypoints, in order.
+
+        Returns
+        -------
+        points : tuple of (float, float)
+            Start, waypoints and goal as floats.
+        pixels : list of (int, int)
+            (row, col) of each point's pixel, in the same order.
+
+        Raises
+        ------
+        ArgumentError
+            As :meth:`route`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> free = np.zeros((5, 7), bool); free[1:4, 1:6] = True
+        >>> Router(free).snap_points((1.5, 2.5), (5.5, 2.5))
+        (((1.5, 2.5), (5.5, 2.5)), [(2, 1), (2, 5)])
+        """
         try:
             via = list(via)
         except TypeError:
@@ -513,26 +573,53 @@ class Router:
             raise ArgumentError(
                 f"start {_fmt(points[0])} and goal {_fmt(points[-1])} snap to the same pixel "
                 f"(row {snapped[0][0]}, col {snapped[0][1]}); there is nothing to route")
-        w = self._width
-        flat = [(r + 1) * w + (c + 1) for r, c in snapped]
-        pieces, cost, settled = [np.array([flat[0]], dtype=np.int64)], 0.0, 0
-        index = [0]
-        with self._lock:
-            for i in range(1, len(flat)):
-                if flat[i] == flat[i - 1]:
-                    index.append(index[-1])
-                    continue
-                found, lo, hi, n_settled, leg_cost, leg = self._search(flat[i - 1], flat[i])
-                if not found:  # pragma: no cover - excluded by the part check
-                    raise ArgumentError(f"{names[i]} {_fmt(points[i])} cannot be reached")
-                settled += n_settled
-                cost += leg_cost
-                pieces.append(leg[1:])
-                index.append(index[-1] + leg.shape[0] - 1)
-        path = np.concatenate(pieces)
-        return self._make_route(path, cost, points, np.array(index, dtype=np.int64), settled)
+        return tuple(points), snapped
 
-    def _search(self, src, dst):
+    def distances_from(self, pixel):
+        """Cost of the cheapest route from ``pixel`` to every pixel of the plan.
+
+        One search that settles the whole connected part of ``pixel`` (no
+        goal), under the router's weighting.
+
+        Parameters
+        ----------
+        pixel : (int, int)
+            (row, col) of a free pixel, e.g. from :meth:`snap`.
+
+        Returns
+        -------
+        ndarray of float64, shape (rows, cols)
+            Summed edge weights; 0 at ``pixel``, nan where no route reaches
+            (walls, other connected parts).  A view into a padded array
+            of the router's grid (``(rows + 2, cols + 2)``), yours to keep.
+
+        Notes
+        -----
+        Runs the bucket Dijkstra of :meth:`route` under the router's lock,
+        so the cost to a pixel is exactly the ``cost`` of the route to it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> free = np.zeros((3, 5), bool); free[1, 1:4] = True
+        >>> Router(free, weighting="plain").distances_from((1, 1))[1]
+        array([nan,  0.,  1.,  2., nan])
+        """
+        w = self._width
+        src = (int(pixel[0]) + 1) * w + (int(pixel[1]) + 1)
+        with self._lock:
+            found, lo, hi, settled = self._run(src, -1)
+            d = self._dist
+            out = np.where((d <= 0) & np.isfinite(d), -d, np.nan)
+            _rk.reset(d, self._head, lo, hi)
+        return out.reshape(-1, w)[1:-1, 1:-1]
+
+    def _run(self, src, dst):
+        """The bucket Dijkstra from ``src`` (to ``dst``, -1: everything), its pool grown until it fits.
+
+        Returns ``(found, lo, hi, settled)``; the distances of ``lo..hi``
+        stay set for the caller, who resets them (lock held).
+        """
         while True:
             try:
                 found, lo, hi, settled = _rk.bucket_dijkstra(
@@ -543,19 +630,163 @@ class Router:
                 _rk.reset(self._dist, self._head, 0, self._dist.shape[0] - 1)
                 raise
             if settled >= 0:
-                break
+                return found, lo, hi, settled
             _rk.reset(self._dist, self._head, lo, hi)  # bucket pool full: grow it, search again
             size = 2 * self._pool_node.shape[0]
             self._pool_node = np.empty(size, dtype=self._pool_node.dtype)
             self._pool_next = np.empty(size, dtype=self._pool_next.dtype)
+
+    def _search(self, src, dst):
+        found, lo, hi, settled = self._run(src, dst)
         cost = float(self._dist[dst])
         path = _rk.trace(self._parent, self._width, src, dst) if found else None
         _rk.reset(self._dist, self._head, lo, hi)
         return found, lo, hi, settled, cost, path
 
-    def _make_route(self, path, cost, points, index, settled):
+    # ---------------------------------------------------------------- the search grid
+
+    @property
+    def padded_width(self):
+        """int: columns of the padded grid, ``cols + 2``.
+
+        The compiled searches work on the plan padded by one blocked pixel
+        on every side, flattened row by row: pixel ``(row, col)`` has the
+        *flat index* ``(row + 1) * padded_width + col + 1``
+        (:meth:`flat_index`, :meth:`pixels_of`).
+        """
+        return self._width
+
+    @property
+    def padded_heights(self):
+        """ndarray of int32, shape ((rows + 2) * (cols + 2),): heights on the padded flat grid.
+
+        0 on walls and the padding.  The router's own array, passed to the
+        compiled kernels as it is: read it, never write to it.
+        """
+        return self._hp
+
+    @property
+    def weights(self):
+        """ndarray of float64, shape (8, 2 * levels + 1): the edge weights of the router's weighting.
+
+        ``weights[k, h_i + h_j]`` is the weight of a step in direction
+        ``k`` (0..7: N, NE, E, SE, S, SW, W, NW) between pixels of heights
+        ``h_i`` and ``h_j``.  The router's own table: never write to it.
+        """
+        return self._wtab
+
+    @property
+    def bucket_width(self):
+        """float: bucket width of the search, just below the smallest weight of :attr:`weights`."""
+        return self._delta
+
+    @property
+    def n_buckets(self):
+        """int: size of the search's bucket ring for :attr:`weights`."""
+        return self._nbuckets
+
+    @property
+    def index_dtype(self):
+        """numpy.dtype: integer type of flat indices in the search's work arrays (int32 or int64)."""
+        return self._pool_node.dtype
+
+    @property
+    def parts(self):
+        """ndarray of int32, shape (rows, cols): connected part of the free space of every pixel (0: wall).
+
+        8-connected with corner cutting, else 4-connected; two pixels have a
+        route between them exactly when their parts are equal and not 0.
+        Read it, never write to it.
+        """
+        return self._parts
+
+    def weight_table(self, weighting=None):
+        """``(table, bucket_width)`` of a weighting on this router's geometry and heights.
+
+        Parameters
+        ----------
+        weighting : {"height", "plain", "blend"}, optional
+            Default: the router's; ``"blend"`` uses the router's ``blend``.
+
+        Returns
+        -------
+        table : ndarray of float64, shape (8, 2 * levels + 1)
+            As :attr:`weights` (the very array for the router's own
+            weighting; others are built once and kept).  Never write to it.
+        bucket_width : float
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = Router(np.ones((3, 3), bool), weighting="height")
+        >>> r.weight_table()[0] is r.weights, r.weight_table("plain")[0][:, 2].tolist()
+        (True, [1.0, 1.4142135623730951, 1.0, 1.4142135623730951, 1.0, 1.4142135623730951, 1.0, 1.4142135623730951])
+        """
+        weighting = self.weighting if weighting is None else weighting
+        if weighting not in self._wtabs:
+            _validate.choice(weighting, WEIGHTINGS, "weighting")
+            self._wtabs[weighting] = _weight_table(self.step_length, self.pyramid.levels, weighting,
+                                                   self.blend)
+        return self._wtabs[weighting]
+
+    def flat_index(self, pixels):
+        """Flat indices on the padded grid of ``(row, col)`` pixels.
+
+        Parameters
+        ----------
+        pixels : array_like of int, shape (2,) or (n, 2)
+
+        Returns
+        -------
+        int or ndarray of int64, shape (n,)
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> r = Router(np.ones((3, 4), bool))
+        >>> r.flat_index((0, 0)), r.flat_index([[0, 0], [2, 3]]).tolist()
+        (7, [7, 22])
+        """
+        px = np.asarray(pixels)
+        if px.ndim == 1:
+            return (int(px[0]) + 1) * self._width + (int(px[1]) + 1)
+        return (px[:, 0].astype(np.int64) + 1) * self._width + px[:, 1] + 1
+
+    def pixels_of(self, flat):
+        """ndarray of int64, shape (n, 2): (row, col) of flat indices on the padded grid.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> Router(np.ones((3, 4), bool)).pixels_of(np.array([7, 22])).tolist()
+        [[0, 0], [2, 3]]
+        """
         w = self._width
-        rc = np.stack([path // w - 1, path % w - 1], axis=1).astype(np.int64)
+        flat = np.asarray(flat)
+        return np.stack([flat // w - 1, flat % w - 1], axis=1).astype(np.int64)
+
+    def route_from_path(self, path, *, cost, points, waypoint_index, settled=0):
+        """A :class:`Route` along a path of flat indices (for searches built on the router).
+
+        Parameters
+        ----------
+        path : ndarray of int, shape (n,)
+            Flat indices on the padded grid (:meth:`flat_index`) of
+            8-adjacent pixels, start to goal.
+        cost : float
+            The path's cost in the search that found it.
+        points : sequence of (float, float)
+            The requested start, waypoints and goal (map coordinates).
+        waypoint_index : ndarray of int64, shape (len(points),)
+            Index into ``path`` of each point.
+        settled : int
+            Pixels the searches settled.
+
+        Returns
+        -------
+        Route
+        """
+        rc = self.pixels_of(path)
         steps = self._step_codes(rc)
         seg = self.step_length[steps]
         distance = np.r_[0.0, np.cumsum(seg)]
@@ -563,7 +794,7 @@ class Router:
         heights = self._hp[path].astype(np.int32)
         return Route(pixels=rc, geometry=LineString(xy), length=float(distance[-1]),
                      cost=float(cost), heights=heights, distance=distance,
-                     weighting=self.weighting, points=tuple(points), waypoint_index=index,
+                     weighting=self.weighting, points=tuple(points), waypoint_index=waypoint_index,
                      settled=int(settled))
 
     @staticmethod
