@@ -45,7 +45,7 @@ import threading
 import time
 from pathlib import Path
 
-from .errors import IndoorTopoError, OutputWriteError
+from .errors import IndoorTopoError, OutputRecoveredWarning, OutputWriteError
 
 __all__ = []
 
@@ -608,7 +608,6 @@ def _report(messages):
     if messages:
         import warnings
 
-        from .errors import OutputRecoveredWarning
         for m in messages:
             warnings.warn(m, OutputRecoveredWarning, stacklevel=4)
 

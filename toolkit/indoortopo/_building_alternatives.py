@@ -4,7 +4,7 @@ A building offers two kinds of real alternatives: other *connectors* (the
 stairs at the west end, the elevator at the east end, or a change of
 elevator on an intermediate floor), and on one floor other *corridors*
 (the single-floor alternatives of :mod:`indoortopo.alternatives`).
-:func:`building_alternatives` combines both.
+:func:`indoortopo.building.building_alternatives` combines both.
 
 Candidates
 ----------
@@ -56,12 +56,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _validate
+from ._building_core import Leg, _at, route_legs_layer
 from .alternatives import METHODS as FLOOR_METHODS
 from .alternatives import _count, _fraction, alternatives, parse_distinct
 from .errors import ArgumentError
 
 __all__ = ["BuildingAlternative", "BuildingAlternatives", "ALTERNATIVE_METHODS", "MAX_SHARING",
-           "building_alternatives", "building_alternatives_layer"]
+           "alternatives_for", "building_alternatives_layer"]
 
 ALTERNATIVE_METHODS = ("connectors",) + tuple(FLOOR_METHODS)
 """``"connectors"`` (connector sequences only) or a single-floor method for the floor legs too."""
@@ -174,7 +175,6 @@ class BuildingAlternatives:
 
 def _graph(br, prep):
     """Alternating graph: "S", "G", ("w", c, f) (walked to c on f), ("r", c, f) (rode c to f)."""
-    from .building import _at
     b = br.building
     fs, fg, pg, d_s, d_g = (prep[k] for k in ("fs", "fg", "pg", "d_s", "d_g"))
     rs, rg = br.router(fs), br.router(fg)
@@ -354,7 +354,6 @@ def _route_sharing(c, o):
 
 def _leg_variants(br, base, cache, opts, k):
     """Routes equal to ``base`` but for one leg, taken from that floor's alternatives."""
-    from .building import Leg
     out = []
     for i, leg in enumerate(base.legs):
         if leg.route is None or leg.waypoints:
@@ -391,9 +390,6 @@ def alternatives_for(br, start, goal, *, k=3, method="penalty-topology", distinc
                      max_stretch=_MAX_STRETCH, max_sharing=MAX_SHARING, max_cost_ratio=None,
                      progress=None):
     """:meth:`BuildingRouter.alternatives` (see :func:`building_alternatives`)."""
-    from .building import BuildingRouter
-    if not isinstance(br, BuildingRouter):
-        raise ArgumentError(f"router must be an indoortopo.building.BuildingRouter, got {type(br).__name__}")
     k = _count(k, "k")
     _validate.choice(method, ALTERNATIVE_METHODS, "method")
     name, value = parse_distinct(distinct)
@@ -455,93 +451,6 @@ def alternatives_for(br, start, goal, *, k=3, method="penalty-topology", distinc
                                 sharing=share)
 
 
-def building_alternatives(building, start, goal, *, k=3, method="penalty-topology", distinct="rooms",
-                          max_stretch=_MAX_STRETCH, max_sharing=MAX_SHARING, max_cost_ratio=None,
-                          progress=None, **options):
-    """Up to ``k`` distinct routes through a building, ranked by cost.
-
-    Parameters
-    ----------
-    building : Building
-    start, goal : (x, y, floor)
-        Map coordinates in the floors' CRS and floor ids.
-    k : int
-        Routes wanted, the shortest one included.
-    method : {"penalty-topology", "penalty", "plateau", "plateau-height", "connectors"}
-        ``"connectors"``: only routes through other connectors; otherwise
-        also floor legs replaced by single-floor alternatives found with
-        this method of :func:`indoortopo.alternatives.alternatives`.
-    distinct : str
-        Single-floor selection rule of the floor legs (``"rooms"``,
-        ``"components:TAU"``, ...; see :func:`~indoortopo.alternatives.alternatives`).
-    max_stretch : float or None
-        Largest length of a replaced leg / the leg's optimal length (the
-        single-floor default, 1.25).
-    max_sharing : float
-        Threshold of the distinct rule, in [0, 1] (default
-        :data:`MAX_SHARING`); also passed to the single-floor alternatives.
-    max_cost_ratio : float or None
-        Drop routes dearer than this many times the shortest route (>= 1);
-        None (default): keep them.
-    progress : callable, optional
-        ``progress(fraction, message)``; return False to cancel.
-    **options
-        For :class:`BuildingRouter`: weighting, blend, corner_cutting,
-        snap_tolerance, step_free, prefer_elevators, stairs_penalty.
-
-    Returns
-    -------
-    BuildingAlternatives
-
-    Raises
-    ------
-    ArgumentError
-        A bad option, a point that cannot be routed, or no route at all
-        (as :meth:`BuildingRouter.route`).
-
-    Notes
-    -----
-    Candidates are, first, the shortest route of every *connector sequence*
-    (the ordered rides ``(connector, from floor, to floor)``), enumerated
-    exactly in order of cost; a sequence rides each connector at most once
-    and does not return to a floor it has left unless the shortest route
-    does.  Then, unless ``method="connectors"``, those
-    routes with one floor leg replaced by a single-floor alternative
-    between the leg's ends.  Two routes are *distinct* when their connector
-    sequences differ, or when, with the same sequence, some floor leg of the
-    one shares at most ``max_sharing`` of its length with the same leg of
-    the other.  Candidates are kept greedily by cost when distinct from
-    every kept route.  So ``routes[0]`` is the shortest route, and with a
-    staircase at one end and an elevator at the other both appear, ranked
-    by cost; with ``step_free=True`` no route takes stairs.  Costs are in
-    the router's weighting, as for :meth:`BuildingRouter.route`.  Waypoints
-    are not supported here; route each part separately.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from shapely.geometry import Point
-    >>> from indoortopo.io import floorplan_from_array
-    >>> from indoortopo.building import Building, Connector, Floor
-    >>> free = np.zeros((6, 12), bool); free[1:5, 1:11] = True
-    >>> plan = floorplan_from_array(free, pixel_size=1.0)
-    >>> b = Building([Floor("F0", 0, 0.0, plan), Floor("F1", 1, 3.0, plan)],
-    ...              [Connector("S1", "stairs", ["F0", "F1"], Point(9.5, 2.5), cost=5.0),
-    ...               Connector("E1", "elevator", ["F0", "F1"], Point(2.5, 2.5), cost=10.0)])
-    >>> alts = building_alternatives(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), method="connectors",
-    ...                              weighting="plain")
-    >>> [(a.rank, a.connectors, a.cost) for a in alts.routes]
-    [(1, ('E1',), 12.0), (2, ('S1',), 21.0)]
-    >>> building_alternatives(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), method="connectors",
-    ...                       weighting="plain", step_free=True).count
-    1
-    """
-    from .building import BuildingRouter
-    return alternatives_for(BuildingRouter(building, **options), start, goal, k=k, method=method,
-                            distinct=distinct, max_stretch=max_stretch, max_sharing=max_sharing,
-                            max_cost_ratio=max_cost_ratio, progress=progress)
-
-
 def building_alternatives_layer(alts, building):
     """Line layer of all routes: one feature per floor leg of every route.
 
@@ -554,7 +463,6 @@ def building_alternatives_layer(alts, building):
     import geopandas as gpd
     import pandas as pd
 
-    from .building import route_legs_layer
     parts = []
     for a in alts.routes:
         lay = route_legs_layer(a.route, building)

@@ -1,7 +1,7 @@
 """Turn-by-turn guidance across floors (re-exported by :mod:`indoortopo.building`).
 
 A :class:`~indoortopo.building.BuildingRoute` is a sequence of floor legs
-joined by connector rides.  :func:`guide_building` describes every leg with
+joined by connector rides.  :func:`indoortopo.building.guide_building` describes every leg with
 the single-floor guidance of :func:`indoortopo.guidance.guide` and every
 floor change with an instruction of its own ("Take the stairs S1 up to
 level 1.").
@@ -21,12 +21,9 @@ at most ``N`` plus the number of floor changes of the route.
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from .errors import ArgumentError
 from .guidance import Instruction, guide
 
-__all__ = ["BuildingInstruction", "BuildingGuidance", "guide_building"]
+__all__ = ["BuildingInstruction", "BuildingGuidance", "guide_route"]
 
 
 @dataclass(frozen=True)
@@ -119,51 +116,12 @@ def _retarget(text, target):
     return text
 
 
-def guide_building(broute, *, max_instructions=5, router=None):
-    """Turn-by-turn instructions for a route through a building.
+def guide_route(broute, router, max_instructions):
+    """The instructions of :func:`indoortopo.building.guide_building`, its arguments checked.
 
-    Parameters
-    ----------
-    broute : BuildingRoute
-        From :meth:`~indoortopo.building.BuildingRouter.route`.
-    max_instructions : int
-        Walking budget N >= 1 (default 5), shared by the floor legs; floor
-        changes come on top (module docstring: at most ``max(N, W) + R``
-        instructions for ``W`` walking legs and ``R`` rides).
-    router : BuildingRouter, optional
-        The router that found the route (default: ``broute.router``).
-
-    Returns
-    -------
-    BuildingGuidance
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from shapely.geometry import Point
-    >>> from indoortopo.io import floorplan_from_array
-    >>> from indoortopo.building import Building, Connector, Floor, building_route
-    >>> free = np.zeros((6, 12), bool); free[1:5, 1:11] = True
-    >>> plan = floorplan_from_array(free, pixel_size=1.0)
-    >>> b = Building([Floor("F0", 0, 0.0, plan), Floor("F1", 1, 3.0, plan)],
-    ...              [Connector("S1", "stairs", ["F0", "F1"], Point(9.5, 2.5), cost=5.0)])
-    >>> r = building_route(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), weighting="plain")
-    >>> print(guide_building(r).text, end="")
-    1. Go to the stairs S1 (8 m).
-    2. Take the stairs S1 up to level 1.
-    3. Go to the destination (8 m); you have arrived.
+    ``router`` is the :class:`~indoortopo.building.BuildingRouter` that found
+    ``broute``; ``max_instructions`` an int >= 1.
     """
-    from .building import BuildingRoute, BuildingRouter
-    if not isinstance(broute, BuildingRoute):
-        raise ArgumentError(f"broute must be an indoortopo.building.BuildingRoute, got {type(broute).__name__}")
-    if isinstance(max_instructions, (bool, np.bool_)) or \
-            not isinstance(max_instructions, (int, np.integer)) or max_instructions < 1:
-        raise ArgumentError(f"max_instructions must be an integer >= 1, got {max_instructions!r}; "
-                            "5 suits most people (floor changes come on top)")
-    router = broute.router if router is None else router
-    if not isinstance(router, BuildingRouter):
-        raise ArgumentError("guide_building needs the BuildingRouter that found the route: pass "
-                            "router=..., or use a route from BuildingRouter.route")
     b = router.building
     n_max = int(max_instructions)
     legs, transfers = broute.legs, broute.transfers

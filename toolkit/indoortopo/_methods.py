@@ -14,7 +14,11 @@ pixel size.
 import heapq
 
 import numpy as np
+
+from . import clean
 from .errors import ArgumentError
+from .pyramid import contraction_pyramid
+from .tree import component_tree
 
 __all__ = []
 
@@ -220,15 +224,11 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
     contact = _ratio(contact, "contact", upper=1.0)
     specks = None
     if pixel_size is not None and specks_m2:
-        from . import clean
         specks = _specks if _specks is not None else clean._blocked_specks(
             pyramid.free, pixel_size=pixel_size, max_area_m2=specks_m2)
     opts = dict(persistence=persistence, saddle_low=saddle_low, saddle_high=saddle_high,
                 pocket=pocket, contact=contact)
     if specks is not None and specks.any():
-        from .pyramid import contraction_pyramid
-        from .tree import component_tree
-
         pyr2 = contraction_pyramid(pyramid.free | specks)
         tree2 = component_tree(pyr2)
         return _transfer(tree, tree2, group_kernels(pyr2, tree2, **opts))
@@ -271,7 +271,5 @@ def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
     """
     if pixel_size is None or not specks_m2:
         return None
-    from . import clean
-
     limit = clean._limit(clean._speck_pixels(pixel_size, specks_m2), blocked.shape)
     return blocked.small(limit, keep_edge=True, exclude=blocked.touching(rr, cc))

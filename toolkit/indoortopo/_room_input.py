@@ -71,7 +71,7 @@ def rooms_from_labels(pyramid, labels, *, method="labels"):
     """
     from scipy import ndimage
 
-    from .rooms import Rooms, _doors
+    from .rooms import Rooms, _doors  # lazy: rooms loads numba kernels; the CLI imports Named at parse time
 
     labels = np.ascontiguousarray(labels, dtype=np.int32)
     free = pyramid.free
@@ -151,8 +151,8 @@ def _grid_text(transform):
 
 
 def _read_label_raster(path, transform, crs, pyramid, what, fix):
-    from . import io as _io
-    from .vector import local_crs
+    from . import io as _io  # lazy: io loads rasterio; the CLI imports Named at parse time
+    from .vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
 
     with _io._OpenRaster(path) as opened:
         ds = opened.ds
@@ -184,7 +184,7 @@ def _read_label_raster(path, transform, crs, pyramid, what, fix):
 def _labels_from_layer(frame, transform, crs, pyramid, what, fix, id_field="room_id"):
     from rasterio import features
 
-    from .vector import local_crs
+    from .vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
 
     cols = {str(c).lower(): c for c in frame.columns}
     if id_field not in cols:
@@ -231,7 +231,7 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
     -------
     Rooms
     """
-    from .rooms import Rooms, segment_rooms
+    from .rooms import Rooms, segment_rooms  # lazy: rooms loads numba kernels; only to segment
 
     if isinstance(rooms, Named):
         rooms, name = rooms.value, rooms.name
@@ -244,7 +244,7 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
            f"result as {name}, or leave {name} out to segment the plan")
     if rooms is None:
         if plan is not None:
-            from .jobs import rooms_job
+            from .jobs import rooms_job  # lazy: jobs loads the rooms stage; only to segment
             made = rooms_job(plan, pyramid=pyramid, **options).rooms
         else:
             made = segment_rooms(pyramid, **options)
@@ -264,12 +264,12 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
     transform = Affine.identity() if transform is None else transform
     if isinstance(rooms, (str, os.PathLike)):
         p = Path(os.fspath(rooms)).expanduser()
-        from .io import existing_path, read_vector
+        from .io import existing_path, read_vector  # lazy: io loads rasterio; only to read a file
         existing_path(p, f"{name} file")
         if p.suffix.lower() in _RASTER_SUFFIXES:
             labels = _read_label_raster(p, transform, crs, pyramid, f"{name} raster", fix)
         else:
-            from .io import list_layers
+            from .io import list_layers  # lazy: io loads rasterio; only to read a file
             layers = list_layers(p, what=f"{name} file")
             layer = "rooms" if "rooms" in layers else None
             frame = read_vector(p, layer=layer, what=f"{name} layer")

@@ -95,14 +95,16 @@ from shapely.geometry import LineString, Point, Polygon, shape
 from . import _align
 from . import _validate
 from ._building_alternatives import (
+    _MAX_STRETCH,
     ALTERNATIVE_METHODS,
     MAX_SHARING,
     BuildingAlternative,
     BuildingAlternatives,
-    building_alternatives,
+    alternatives_for,
     building_alternatives_layer,
 )
-from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_building
+from ._building_core import BuildingRoute, Leg, Transfer, _at, _frame, route_legs_layer
+from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_route
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
 from .io import Floorplan, _geographic_problem, _read_floorplan, finite_number, read_yaml, short_repr
 from .routing import WEIGHTINGS, Router
@@ -936,11 +938,6 @@ def _map_units_per_metre(plan):
     return 0.5 * (w + h) / m
 
 
-def _frame(columns, geometry, crs, transform):
-    import geopandas as gpd
-    return gpd.GeoDataFrame(columns, geometry=geometry, crs=local_crs(crs, transform))
-
-
 def connector_layer(building):
     """Connector access points, one per connector and served floor.
 
@@ -1025,7 +1022,7 @@ def building_rooms(building, *, method="merge", progress=None):
     """
     import pandas as pd
 
-    from .jobs import rooms_job
+    from .jobs import rooms_job  # lazy: jobs loads the rooms stage's numba kernels; only rooms need it
     if not isinstance(building, Building):
         raise ArgumentError(f"building must be an indoortopo.building.Building, got {type(building).__name__}")
     prog = _validate.Progress(progress)
@@ -1108,93 +1105,6 @@ def building_rooms(building, *, method="merge", progress=None):
 # ---------------------------------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
-class Leg:
-    """The part of a building route on one floor.
-
-    Attributes
-    ----------
-    floor : str
-    geometry : LineString
-        Through pixel centres on that floor (two equal points if the leg is
-        a single pixel).
-    length, cost : float
-        Map units / summed edge weights of the leg.
-    from_connector, to_connector : str
-        Connector id at each end ("" at the route's start / goal).
-    route : Route or None
-        The floor router's route (None for a one-pixel leg); through the
-        leg's waypoints (its ``via``) when it has some.
-    waypoints : tuple of int
-        1-based numbers of the route's waypoints (``BuildingRoute.via``)
-        the leg passes, in order (empty for most legs).
-    """
-
-    floor: str
-    geometry: LineString
-    length: float
-    cost: float
-    from_connector: str
-    to_connector: str
-    route: object = None
-    waypoints: tuple = ()
-
-
-@dataclass(frozen=True)
-class Transfer:
-    """A floor change: connector, kind, from_floor, to_floor, metres (walking equivalent), cost."""
-
-    connector: str
-    kind: str
-    from_floor: str
-    to_floor: str
-    metres: float
-    cost: float
-
-
-@dataclass(frozen=True, eq=False)
-class BuildingRoute:
-    """A route through a building.
-
-    Attributes
-    ----------
-    legs : tuple of Leg
-        One per floor visit, in order.
-    transfers : tuple of Transfer
-        ``transfers[i]`` joins ``legs[i]`` and ``legs[i + 1]``.
-    length : float
-        Sum of the legs' lengths (horizontal walking, map units).
-    walk_cost, connector_cost, cost : float
-        Legs' costs, connector costs (in the weighting's units), their sum.
-    weighting : str
-    step_free, prefer_elevators : bool
-    start, goal : (x, y, floor)
-    instructions : tuple of str
-        Walk and floor-change instructions ("take the stairs S1 up to level 1 (floor F1)");
-        :func:`guide_building` gives turn-by-turn guidance.
-    router : BuildingRouter or None
-        The router that found the route (its floor routers serve
-        :func:`guide_building`).
-    via : tuple of (x, y, floor)
-        The waypoints visited between ``start`` and ``goal``, in order.
-    """
-
-    legs: tuple
-    transfers: tuple
-    length: float
-    walk_cost: float
-    connector_cost: float
-    cost: float
-    weighting: str
-    step_free: bool
-    prefer_elevators: bool
-    start: tuple
-    goal: tuple
-    instructions: tuple
-    router: object = field(default=None, repr=False)
-    via: tuple = ()
-
-
 def _node_point(value, name):
     try:
         x, y, f = value
@@ -1204,12 +1114,6 @@ def _node_point(value, name):
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ArgumentError(f"{name} must have finite coordinates, got ({x}, {y})")
     return x, y, str(f)
-
-
-def _at(dist, rc):
-    """Cost at pixel ``rc`` of :meth:`Router.distances_from` costs (inf where unreached)."""
-    v = dist[rc[0], rc[1]]
-    return math.inf if np.isnan(v) else float(v)
 
 
 class BuildingRouter:
@@ -1367,7 +1271,6 @@ class BuildingRouter:
         -------
         BuildingAlternatives
         """
-        from ._building_alternatives import alternatives_for
         return alternatives_for(self, start, goal, k=k, method=method, distinct=distinct,
                                 max_stretch=max_stretch, max_sharing=max_sharing,
                                 max_cost_ratio=max_cost_ratio, progress=progress)
@@ -1566,38 +1469,137 @@ def building_route(building, start, goal, *, via=(), **options):
     return BuildingRouter(building, **options).route(start, goal, via=via)
 
 
-def route_legs_layer(broute, building):
-    """Line layer of a building route: one feature per floor leg.
+def building_alternatives(building, start, goal, *, k=3, method="penalty-topology", distinct="rooms",
+                          max_stretch=_MAX_STRETCH, max_sharing=MAX_SHARING, max_cost_ratio=None,
+                          progress=None, **options):
+    """Up to ``k`` distinct routes through a building, ranked by cost.
 
-    Columns: leg, floor, level, elevation, length, cost, from_conn, to_conn,
-    via_kind (kind of the connector taken at the leg's end), instruction,
-    total_len, total_cost, weighting, step_free.
+    Parameters
+    ----------
+    building : Building
+    start, goal : (x, y, floor)
+        Map coordinates in the floors' CRS and floor ids.
+    k : int
+        Routes wanted, the shortest one included.
+    method : {"penalty-topology", "penalty", "plateau", "plateau-height", "connectors"}
+        ``"connectors"``: only routes through other connectors; otherwise
+        also floor legs replaced by single-floor alternatives found with
+        this method of :func:`indoortopo.alternatives.alternatives`.
+    distinct : str
+        Single-floor selection rule of the floor legs (``"rooms"``,
+        ``"components:TAU"``, ...; see :func:`~indoortopo.alternatives.alternatives`).
+    max_stretch : float or None
+        Largest length of a replaced leg / the leg's optimal length (the
+        single-floor default, 1.25).
+    max_sharing : float
+        Threshold of the distinct rule, in [0, 1] (default
+        :data:`MAX_SHARING`); also passed to the single-floor alternatives.
+    max_cost_ratio : float or None
+        Drop routes dearer than this many times the shortest route (>= 1);
+        None (default): keep them.
+    progress : callable, optional
+        ``progress(fraction, message)``; return False to cancel.
+    **options
+        For :class:`BuildingRouter`: weighting, blend, corner_cutting,
+        snap_tolerance, step_free, prefer_elevators, stairs_penalty.
+
+    Returns
+    -------
+    BuildingAlternatives
+
+    Raises
+    ------
+    ArgumentError
+        A bad option, a point that cannot be routed, or no route at all
+        (as :meth:`BuildingRouter.route`).
+
+    Notes
+    -----
+    Candidates are, first, the shortest route of every *connector sequence*
+    (the ordered rides ``(connector, from floor, to floor)``), enumerated
+    exactly in order of cost; a sequence rides each connector at most once
+    and does not return to a floor it has left unless the shortest route
+    does.  Then, unless ``method="connectors"``, those
+    routes with one floor leg replaced by a single-floor alternative
+    between the leg's ends.  Two routes are *distinct* when their connector
+    sequences differ, or when, with the same sequence, some floor leg of the
+    one shares at most ``max_sharing`` of its length with the same leg of
+    the other.  Candidates are kept greedily by cost when distinct from
+    every kept route.  So ``routes[0]`` is the shortest route, and with a
+    staircase at one end and an elevator at the other both appear, ranked
+    by cost; with ``step_free=True`` no route takes stairs.  Costs are in
+    the router's weighting, as for :meth:`BuildingRouter.route`.  Waypoints
+    are not supported here; route each part separately.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shapely.geometry import Point
+    >>> from indoortopo.io import floorplan_from_array
+    >>> from indoortopo.building import Building, Connector, Floor
+    >>> free = np.zeros((6, 12), bool); free[1:5, 1:11] = True
+    >>> plan = floorplan_from_array(free, pixel_size=1.0)
+    >>> b = Building([Floor("F0", 0, 0.0, plan), Floor("F1", 1, 3.0, plan)],
+    ...              [Connector("S1", "stairs", ["F0", "F1"], Point(9.5, 2.5), cost=5.0),
+    ...               Connector("E1", "elevator", ["F0", "F1"], Point(2.5, 2.5), cost=10.0)])
+    >>> alts = building_alternatives(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), method="connectors",
+    ...                              weighting="plain")
+    >>> [(a.rank, a.connectors, a.cost) for a in alts.routes]
+    [(1, ('E1',), 12.0), (2, ('S1',), 21.0)]
+    >>> building_alternatives(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), method="connectors",
+    ...                       weighting="plain", step_free=True).count
+    1
     """
-    n = len(broute.legs)
-    fl = [building.floor(lg.floor) for lg in broute.legs]
-    kinds = [t.kind for t in broute.transfers] + [""]
-    instr = []
-    for i in range(n):
-        s = broute.instructions[2 * i]
-        if i < len(broute.transfers):
-            s += "; then " + broute.instructions[2 * i + 1]
-        instr.append(s)
-    return _frame({
-        "leg": np.arange(1, n + 1, dtype=np.int64),
-        "floor": [lg.floor for lg in broute.legs],
-        "level": np.array([f.level for f in fl], dtype=np.int64),
-        "elevation": [float(f.elevation) for f in fl],
-        "length": [lg.length for lg in broute.legs],
-        "cost": [lg.cost for lg in broute.legs],
-        "from_conn": [lg.from_connector for lg in broute.legs],
-        "to_conn": [lg.to_connector for lg in broute.legs],
-        "via_kind": kinds,
-        "instruction": instr,
-        "total_len": [broute.length] * n,
-        "total_cost": [broute.cost] * n,
-        "weighting": [broute.weighting] * n,
-        "step_free": np.full(n, int(broute.step_free), dtype=np.int64),
-    }, [lg.geometry for lg in broute.legs], building.crs, building.floors[0].plan.transform)
+    return alternatives_for(BuildingRouter(building, **options), start, goal, k=k, method=method,
+                            distinct=distinct, max_stretch=max_stretch, max_sharing=max_sharing,
+                            max_cost_ratio=max_cost_ratio, progress=progress)
+
+
+def guide_building(broute, *, max_instructions=5, router=None):
+    """Turn-by-turn instructions for a route through a building.
+
+    Parameters
+    ----------
+    broute : BuildingRoute
+        From :meth:`~indoortopo.building.BuildingRouter.route`.
+    max_instructions : int
+        Walking budget N >= 1 (default 5), shared by the floor legs; floor
+        changes come on top (module docstring: at most ``max(N, W) + R``
+        instructions for ``W`` walking legs and ``R`` rides).
+    router : BuildingRouter, optional
+        The router that found the route (default: ``broute.router``).
+
+    Returns
+    -------
+    BuildingGuidance
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shapely.geometry import Point
+    >>> from indoortopo.io import floorplan_from_array
+    >>> from indoortopo.building import Building, Connector, Floor, building_route
+    >>> free = np.zeros((6, 12), bool); free[1:5, 1:11] = True
+    >>> plan = floorplan_from_array(free, pixel_size=1.0)
+    >>> b = Building([Floor("F0", 0, 0.0, plan), Floor("F1", 1, 3.0, plan)],
+    ...              [Connector("S1", "stairs", ["F0", "F1"], Point(9.5, 2.5), cost=5.0)])
+    >>> r = building_route(b, (1.5, 2.5, "F0"), (1.5, 2.5, "F1"), weighting="plain")
+    >>> print(guide_building(r).text, end="")
+    1. Go to the stairs S1 (8 m).
+    2. Take the stairs S1 up to level 1.
+    3. Go to the destination (8 m); you have arrived.
+    """
+    if not isinstance(broute, BuildingRoute):
+        raise ArgumentError(f"broute must be an indoortopo.building.BuildingRoute, got {type(broute).__name__}")
+    if isinstance(max_instructions, (bool, np.bool_)) or \
+            not isinstance(max_instructions, (int, np.integer)) or max_instructions < 1:
+        raise ArgumentError(f"max_instructions must be an integer >= 1, got {max_instructions!r}; "
+                            "5 suits most people (floor changes come on top)")
+    router = broute.router if router is None else router
+    if not isinstance(router, BuildingRouter):
+        raise ArgumentError("guide_building needs the BuildingRouter that found the route: pass "
+                            "router=..., or use a route from BuildingRouter.route")
+    return guide_route(broute, router, int(max_instructions))
 
 
 # ---------------------------------------------------------------------------
@@ -1681,7 +1683,7 @@ def building_hotspots(brooms, events=None, *, field=None, floor_field="floor", v
 
     from shapely import affinity
 
-    from . import stats
+    from . import stats  # lazy: stats loads pandas, geopandas and scipy.spatial; only hot spots need it
     if "grid" in options and options["grid"] is not None:
         raise ArgumentError("grid comparison is not available for buildings; run it per floor")
     options.pop("grid", None)

@@ -579,7 +579,7 @@ def read_truth(path, *, fmt="lines"):
         what = "is a folder" if p.is_dir() else "does not exist"
         raise InputFileError(f"ground-truth file {p} {what}; give a raster file")
 
-    from . import io as _io  # rasterio is only needed here
+    from . import io as _io  # lazy: rasterio is only needed here
 
     with _io._OpenRaster(p) as opened:
         ds = opened.ds

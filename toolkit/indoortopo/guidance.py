@@ -66,7 +66,7 @@ from shapely.geometry import LineString
 from . import _validate
 from .errors import ArgumentError, OutputPathError
 from .io import Floorplan, atomic_output, check_output_path
-from .routing import Route, Router, _job_router, route_layer
+from .routing import CORRIDOR_RATIO, Route, Router, _job_router, route_layer
 from .vector import local_crs
 
 __all__ = ["Instruction", "Guidance", "GuidanceResult", "KINDS", "DIRECTIONS", "guide",
@@ -782,7 +782,6 @@ def guide(router, route, *, max_instructions=5, segments=None, metres_per_pixel=
     n_max = int(max_instructions)
     segs = router.segments(route) if segments is None else segments
     rooms = router.rooms
-    from .routing import CORRIDOR_RATIO
     hall_height = HALL_FACTOR * float(np.median(rooms.max_height)) if rooms.count else math.inf
     fine = _fine(router, route, segs, hall_height)
     unit, scale = _units(router, metres_per_pixel)

@@ -624,7 +624,7 @@ def render_building_report(result, *, brooms=None, title=None):
     the floor id and the room's id on its floor (the number on the map);
     ``room_id`` is the room's building-wide number.
     """
-    from .building import floor_summary
+    from .building import floor_summary  # lazy: building loads routing; only building reports need it
 
     _check_building_result(result)
     params, prov, g, gi, lisa = (result.parameters, result.provenance, result.global_stats,

@@ -11,7 +11,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import _doorways, _kernels, _methods, _validate
+from . import _doorways, _kernels, _methods, _openings, _validate
+from ._furniture import assign_furniture
+from .clean import _pixel_size
 from .pyramid import Pyramid, contraction_pyramid
 from .tree import ComponentTree, component_tree
 
@@ -243,7 +245,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
     if scan:
-        from . import _scans
+        from . import _scans  # lazy: scans only; _scans imports rooms back (a cycle kept, see test_imports)
 
         if size is None and options.get("pixel_size") is not None:
             size = _metres(options, method, "scan")
@@ -266,7 +268,6 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         own = own or r.labels is not tree.basins  # never write into the caller's tree
         r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=own)
     if furniture:
-        from ._furniture import assign_furniture
 
         own = own or r.labels is not tree.basins  # never write into the caller's tree
         labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count, in_place=own)
@@ -312,7 +313,6 @@ def _check_needs_pixel_size(method, what="openings"):
 
 def _metres(options, method, what):
     """The validated ``pixel_size`` method option that ``openings`` and ``furniture`` need."""
-    from .clean import _pixel_size
 
     if options.get("pixel_size") is None:
         raise _validate.ArgumentError(
@@ -327,7 +327,6 @@ def _with_openings(pyramid, method, options, pixel_size):
 
     ``(None, pyramid)`` when there are no openings.
     """
-    from . import _openings
 
     cut, chords, blocked = _openings.cut_plan(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:

@@ -45,7 +45,8 @@ from . import _compile
 from . import _routing_kernels as _rk
 from . import _validate
 from .errors import ArgumentError, FloorplanError
-from .io import Floorplan, memory_check
+from ._room_input import plan_rooms
+from .io import Floorplan, atomic_output, memory_check
 from .pyramid import Pyramid, contraction_pyramid
 from .vector import local_crs, pixel_to_map
 
@@ -375,7 +376,6 @@ class Router:
         self._room_options = dict(room_options or {})
         self._rooms = None
         if rooms is not None or self._room_options:
-            from ._room_input import plan_rooms
             self._rooms = plan_rooms(rooms, pyramid=pyramid, plan=self._plan, transform=transform,
                                      crs=crs, options=self._room_options)
         a, b, _, d, e, _ = tuple(transform)[:6]
@@ -414,7 +414,6 @@ class Router:
     def rooms(self):
         """The plan's :class:`~indoortopo.rooms.Rooms` (segmented on first use, as ``indoortopo rooms``)."""
         if self._rooms is None:
-            from ._room_input import plan_rooms
             self._rooms = plan_rooms(None, pyramid=self.pyramid, plan=self._plan)
         return self._rooms
 
@@ -1086,7 +1085,6 @@ def write_profile_png(path, profile, *, title=None, unit="map units"):
     -------
     pathlib.Path
     """
-    from .io import atomic_output
     data = _profile_png_bytes(profile, title=title, unit=unit)
     with atomic_output(path, "png") as tmp:
         with open(tmp, "wb") as fh:

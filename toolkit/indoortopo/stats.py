@@ -212,7 +212,7 @@ def read_room_layers(path, *, layer=None):
         ``{"rooms": GeoDataFrame, "adjacency": GeoDataFrame or None, "doors":
         GeoDataFrame or None, "source": str}``.
     """
-    from . import io
+    from . import io  # lazy: io loads rasterio; only reading and writing files need it
 
     p = io.existing_path(path, "room layer",
                          hint="; make it with 'indoortopo rooms PLAN -o ROOMS.gpkg'")
@@ -249,7 +249,7 @@ def read_events(path, *, layer=None):
     Returns a GeoDataFrame, or a plain DataFrame for a table without
     geometry (which :func:`room_values` then refuses with an explanation).
     """
-    from . import io
+    from . import io  # lazy: io loads rasterio; only reading and writing files need it
 
     p = io.existing_path(path, "events file")
     if layer is None and p.is_file():
@@ -1921,7 +1921,7 @@ def write_hotspots(result, path, *, table=None, update=True):
     list of pathlib.Path
         Every file written.
     """
-    from . import io
+    from . import io  # lazy: io loads rasterio; only reading and writing files need it
 
     p = io.check_output_path(path, "vector")
     if table is None:

@@ -318,7 +318,7 @@ def simulate_survey(plan, *, rooms=None, access_points=None, n_access_points=Non
     -------
     SimulatedSurvey
     """
-    from ..jobs import RoomsResult, rooms_job
+    from ..jobs import RoomsResult, rooms_job  # lazy: jobs loads the rooms stage; only without rooms given
     if not isinstance(plan, Floorplan):
         raise ArgumentError(f"plan must be an indoortopo.io.Floorplan (read_floorplan or "
                             f"floorplan_from_array), got {type(plan).__name__}")

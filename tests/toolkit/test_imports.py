@@ -1,0 +1,187 @@
+"""The package's imports: no cycles, every module importable alone, lazy imports explained.
+
+The import graph is read from the source with :mod:`ast`: every ``import``
+and ``from ... import`` statement of every module of ``indoortopo``, at the
+top level and inside functions, relative and absolute.  An edge ``a -> b``
+means module ``a`` names module ``b`` in an import (``from . import x``
+names ``x`` when ``x`` is a module, else the package).  A package's
+``__init__`` that its submodules import implicitly is not an edge.
+"""
+
+import ast
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[2] / "toolkit" / "indoortopo"
+LAZY = "# lazy:"
+
+#: Cycles reported, not yet broken: {modules: why}.  Each must still exist (delete it when fixed).
+KNOWN_CYCLES = {
+    frozenset({"indoortopo.rooms", "indoortopo._scans"}):
+        "segment_rooms(scan=True) calls _scans.segment_scan, which calls segment_rooms on the "
+        "closed plan (mutual recursion); _scans is being reworked in another step",
+}
+
+#: Modules whose function-level imports are not checked for a reason yet: being edited in other
+#: steps of issue 21 (the CLI layer, batch, io, jobs, the kernels and their registry).
+UNCHECKED = ("indoortopo.cli", "indoortopo._cli_", "indoortopo.jobs", "indoortopo.batch", "indoortopo.io",
+             "indoortopo._kernels", "indoortopo._scans", "indoortopo._compile")
+
+
+def _modules():
+    """{dotted name: path} of every module of the package."""
+    out = {}
+    for p in sorted(PACKAGE.rglob("*.py")):
+        parts = list(p.relative_to(PACKAGE.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+def _is_package(name, modules):
+    return modules[name].name == "__init__.py"
+
+
+def _imports(name, path, modules):
+    """[(target module, line number, in a function, source line)] of the imports in one module."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    lines = path.read_text(encoding="utf-8").splitlines()
+    here = name if _is_package(name, modules) else name.rpartition(".")[0]
+    out, seen = [], set()
+
+    def visit(node, in_function):
+        for child in ast.iter_child_nodes(node):
+            inner = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+            targets = []
+            if isinstance(child, ast.Import):
+                targets = [a.name for a in child.names]
+            elif isinstance(child, ast.ImportFrom):
+                if child.level:
+                    base = here.split(".")
+                    base = base[:len(base) - (child.level - 1)]
+                    mod = ".".join(base + ([child.module] if child.module else []))
+                else:
+                    mod = child.module or ""
+                targets = [f"{mod}.{a.name}" if f"{mod}.{a.name}" in modules else mod
+                           for a in child.names]
+            for t in targets:
+                # ``import indoortopo.a.b`` and ``from indoortopo.a.b import c``: the deepest module
+                while t and t not in modules:
+                    t = t.rpartition(".")[0]
+                if t and t != name and (t, child.lineno) not in seen:
+                    seen.add((t, child.lineno))
+                    out.append((t, child.lineno, in_function, lines[child.lineno - 1]))
+            visit(child, inner)
+
+    visit(tree, False)
+    return out
+
+
+def _graph():
+    modules = _modules()
+    return modules, {m: _imports(m, p, modules) for m, p in modules.items()}
+
+
+def _cycles(edges):
+    """Strongly connected components with more than one module (Tarjan), each as a sorted list."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+    counter = [0]
+
+    def strong(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in edges.get(v, ()):
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            strong(v)
+    return out
+
+
+def test_cycle_finder_finds_a_cycle():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_graph_reads_function_level_and_relative_imports():
+    _, graph = _graph()
+    top = {t for t, _, inner, _ in graph["indoortopo.alternatives"] if not inner}
+    assert {"indoortopo.routing", "indoortopo._alternatives_kernels", "indoortopo.io"} <= top
+    inner = {t for t, _, inner, _ in graph["indoortopo.building"] if inner}
+    assert "indoortopo.stats" in inner  # building_hotspots loads stats on use
+    assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning"]}
+
+
+def test_no_import_cycles():
+    _, graph = _graph()
+    edges = {m: {t for t, *_ in imps} for m, imps in graph.items()}
+    cycles = [c for c in _cycles(edges) if frozenset(c) not in KNOWN_CYCLES]
+    report = []
+    for comp in cycles:
+        inside = set(comp)
+        for m in comp:
+            for t, line, inner, _ in graph[m]:
+                if t in inside:
+                    report.append(f"{m}:{line} -> {t}{' (in a function)' if inner else ''}")
+    assert not cycles, "import cycles:\n" + "\n".join(report)
+
+
+def test_known_cycles_still_exist():
+    _, graph = _graph()
+    edges = {m: {t for t, *_ in imps} for m, imps in graph.items()}
+    found = {frozenset(c) for c in _cycles(edges)}
+    gone = [sorted(c) for c in KNOWN_CYCLES if c not in found]
+    assert not gone, f"cycles broken, remove them from KNOWN_CYCLES: {gone}"
+
+
+def test_function_level_imports_say_why():
+    """An in-package import inside a function is there for start-up time, and says so."""
+    _, graph = _graph()
+    bare = [f"{m}:{line}: {src.strip()}" for m, imps in graph.items()
+            if not (m + ".").startswith(tuple(u if u.endswith("_") else u + "." for u in UNCHECKED))
+            for t, line, inner, src in imps if inner and LAZY not in src]
+    assert not bare, ("in-package imports inside functions without a '# lazy: <reason>' comment "
+                      "(move them to the top, or say why they wait):\n" + "\n".join(bare))
+
+
+def test_every_module_imports_alone():
+    """Each module imported with none of the package loaded before it (one interpreter, cleared between)."""
+    names = sorted(n for n in _modules() if n != "indoortopo.__main__")
+    code = textwrap.dedent(f"""
+        import importlib, sys, traceback
+        failed = []
+        for name in {names!r}:
+            for m in [m for m in sys.modules if m == "indoortopo" or m.startswith("indoortopo.")]:
+                del sys.modules[m]
+            try:
+                importlib.import_module(name)
+            except Exception:
+                failed.append(name + ": " + traceback.format_exc().strip().splitlines()[-1])
+        print("\\n".join(failed))
+        sys.exit(1 if failed else 0)
+    """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=str(PACKAGE.parent), timeout=600)
+    assert done.returncode == 0, "modules that fail to import alone:\n" + done.stdout + done.stderr
