@@ -550,7 +550,7 @@ def test_building_file_alias_bomb_and_oversize_are_refused_with_status_2(tmp_pat
         load_building(path)
     assert main(["building", "validate", "-q", str(path)]) == 2
     assert "billion laughs" in capsys.readouterr().err
-    monkeypatch.setattr(io, "YAML_MAX_BYTES", 50)
+    monkeypatch.setattr(io.formats, "YAML_MAX_BYTES", 50)
     path = write_building(tmp_path)
     with pytest.raises(FormatError, match=r"building.yaml has \d+ bytes, more than the 50 bytes"):
         load_building(path)

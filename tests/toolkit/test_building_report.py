@@ -258,11 +258,11 @@ def test_a_failed_write_keeps_the_old_file(result, brooms, tmp_path, monkeypatch
 
     def broken_open(file, mode="r", *args, **kwargs):
         fh = open(file, mode, *args, **kwargs)
-        fh.write("<!DOCTYPE html> half")
+        fh.write(b"<!DOCTYPE html> half" if "b" in mode else "<!DOCTYPE html> half")
         fh.close()
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(io, "open", broken_open, raising=False)
+    monkeypatch.setattr(io.outputs, "open", broken_open, raising=False)
     with pytest.raises(OSError, match="No space left"):
         report.write_building_report(result, path, brooms=brooms)
     monkeypatch.undo()

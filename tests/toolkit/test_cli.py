@@ -101,7 +101,7 @@ def test_failure_while_writing_leaves_no_partial_file(plan_tif, tmp_path, monkey
     the atomic-write module's hook at the start and at the end of each output's write (and
     of the journal).  Status 2 naming the file, and nothing left behind: not even the
     outputs written before the failing one (they are one unit)."""
-    from indoortopo import _atomic
+    from indoortopo.io import atomic as _atomic
 
     outs = [tmp_path / n for n in ("o.gpkg", "l.tif", "h.tif", "t.json")]
     argv = ["rooms", plan_tif, "-o", outs[0], "--labels", outs[1], "--height", outs[2],

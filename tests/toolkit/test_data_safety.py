@@ -1,7 +1,7 @@
 """A user's data is sacred (issue 18): inputs never written, outputs wholly old or wholly new.
 
 The ``faults`` tests stop the command line at every fault point of the one
-atomic-write module (``indoortopo._atomic``: the start and end of each write,
+atomic-write module (``indoortopo.io.atomic``: the start and end of each write,
 the journal, each rename): by SIGKILL in a subprocess, or by a full disk
 (``INDOORTOPO_FAULT=enospc``, and a real small tmpfs where one can be
 mounted).  After each kill the next run's repair (:func:`io.recover_outputs`,
@@ -27,11 +27,12 @@ import pytest
 import shapely.geometry as sg
 from affine import Affine
 
-from indoortopo import _atomic, cli, io, synthetic
+from indoortopo import cli, io, synthetic
+from indoortopo.io import atomic as _atomic
 from indoortopo.errors import ArgumentError, OutputPathError, OutputRecoveredWarning, OutputWriteError
 
 CRS = "EPSG:25832"
-TOOLKIT = str(Path(io.__file__).resolve().parents[1])
+TOOLKIT = str(Path(io.__file__).resolve().parents[2])
 
 
 def _plan_tif(path, seed, shape=(120, 160)):

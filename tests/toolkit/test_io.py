@@ -105,9 +105,15 @@ def list_layers(path):
 
 
 def test_module_doctests():
-    result = doctest.testmod(tio)
-    assert result.attempted >= 4
-    assert result.failed == 0
+    import importlib
+    import pkgutil
+
+    attempted = 0
+    for info in pkgutil.iter_modules(tio.__path__):
+        result = doctest.testmod(importlib.import_module(f"indoortopo.io.{info.name}"))
+        assert result.failed == 0, info.name
+        attempted += result.attempted
+    assert attempted >= 4
 
 
 def test_io_does_not_import_numba():
@@ -115,7 +121,7 @@ def test_io_does_not_import_numba():
     import subprocess
     import sys
 
-    toolkit = str(Path(tio.__file__).resolve().parents[1])
+    toolkit = str(Path(tio.__file__).resolve().parents[2])
     code = "import sys, indoortopo.io; print('numba' in sys.modules)"
     env = dict(os.environ, PYTHONPATH=toolkit)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
@@ -671,7 +677,7 @@ def test_ros_yaml_alias_bomb_is_refused_with_status_2(tmp_path, key, capsys):
 
 
 def test_yaml_expansion_limit_counts_every_use_of_an_anchor(tmp_path, monkeypatch):
-    monkeypatch.setattr(tio, "YAML_MAX_NODES", 1000)
+    monkeypatch.setattr(tio.formats, "YAML_MAX_NODES", 1000)
     f = tmp_path / "m.yaml"
     # a shared mapping used 10 times: 1 + 10 * (1 + 2 * 2 + 2) + ... nodes, well under 1000
     f.write_text("d: &d {pixel_size: 0.05, band: 1}\nplans:\n"
@@ -690,7 +696,7 @@ def test_yaml_that_contains_itself_or_is_too_large_is_refused(tmp_path, monkeypa
     f.write_text("image: x.pgm\nresolution: 0.1\norigin: &o [0, 0, *o]\n")
     with pytest.raises(FormatError, match="alias .* inside its own anchor"):
         read_floorplan(f)
-    monkeypatch.setattr(tio, "YAML_MAX_BYTES", 100)
+    monkeypatch.setattr(tio.formats, "YAML_MAX_BYTES", 100)
     f.write_text("image: x.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n# " + "padding " * 20 + "\n")
     with pytest.raises(FormatError, match=r"floor.yaml has 210 bytes, more than the 100 bytes a YAML file may have"):
         read_floorplan(f)
@@ -1086,7 +1092,7 @@ def test_memory_check_env_limit(monkeypatch):
 def test_memory_check_real_machine(monkeypatch):
     monkeypatch.delenv("INDOORTOPO_MEMORY_LIMIT", raising=False)
     memory_check((100, 100), 40, what="tiny job")  # passes on any machine
-    available = tio._available_memory()
+    available = tio.available_memory()
     assert available is None or available > 0
     if available is not None:
         with pytest.raises(MemoryLimitError, match="huge job needs about"):

@@ -156,7 +156,7 @@ def run(args, progress):
                     progress)
     written = stats.write_hotspots(result, out, table=args.table)
     if html is not None:
-        from ._atomic import atomic_path
+        from .io.atomic import atomic_path
         p = report.check_report_path(args.report)
         with atomic_path(p) as tmp:
             tmp.write_text(html, encoding="utf-8")

@@ -516,7 +516,7 @@ def _input_checksum(path):
 
 
 def _format_bytes(n):
-    from .io import _format_bytes as fmt
+    from .io import format_bytes as fmt
     return fmt(n)
 
 

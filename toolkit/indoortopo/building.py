@@ -105,7 +105,8 @@ from ._building_alternatives import (
 )
 from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_building
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
-from .io import Floorplan, _geographic_problem, _read_floorplan, finite_number, read_yaml, short_repr
+from .io import Floorplan, finite_number, read_yaml, short_repr
+from .io import geographic_problem as _geographic_problem, read_floorplan_any_crs as _read_floorplan
 from .routing import WEIGHTINGS, Router
 from .vector import local_crs, pixel_to_map
 

@@ -581,7 +581,7 @@ def read_truth(path, *, fmt="lines"):
 
     from . import io as _io  # rasterio is only needed here
 
-    with _io._OpenRaster(p) as opened:
+    with _io.OpenRaster(p) as opened:
         ds = opened.ds
         count, dtypes = ds.count, ds.dtypes
         if count == 0:
@@ -589,9 +589,9 @@ def read_truth(path, *, fmt="lines"):
         _io.memory_check((ds.height, ds.width), 16, what=f"reading {p}")
         try:
             data = ds.read()
-            palette = _io._colormap(ds) if count == 1 else None
+            palette = _io.raster_palette(ds) if count == 1 else None
             valid = ds.read_masks(1) != 0 if fmt == "labels" else None
-        except _io._RASTERIO_ERRORS as exc:
+        except _io.RASTERIO_ERRORS as exc:
             raise FormatError(f"cannot read the pixels of {p} ({exc})") from None
     if not all(np.issubdtype(np.dtype(dt), np.integer) for dt in dtypes):
         raise FormatError(f"ground truth {p} must have integer pixels, got {', '.join(dtypes)}")

@@ -1,4 +1,4 @@
-"""Safe replacement of output files (private): the one module every file output goes through.
+"""Safe replacement of output files: temporaries, output sets, journal, fault points.
 
 Rules (README "Your data is safe"):
 
@@ -45,7 +45,7 @@ import threading
 import time
 from pathlib import Path
 
-from .errors import IndoorTopoError, OutputWriteError
+from ..errors import IndoorTopoError, OutputWriteError
 
 __all__ = []
 
@@ -608,7 +608,7 @@ def _report(messages):
     if messages:
         import warnings
 
-        from .errors import OutputRecoveredWarning
+        from ..errors import OutputRecoveredWarning
         for m in messages:
             warnings.warn(m, OutputRecoveredWarning, stacklevel=4)
 
