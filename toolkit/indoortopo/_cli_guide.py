@@ -70,7 +70,7 @@ def add_parser(subparsers, reading_options):
 
 def run(args, progress):
     from . import io
-    from .guidance import _map_format, _write_bytes, guidance_dict, guidance_job, render_map
+    from .guidance import _map_format, guidance_dict, guidance_job, render_map
 
     start, goal, via = endpoints(args)
     if args.max_instructions < 1:
@@ -99,7 +99,7 @@ def run(args, progress):
         written.append(io.write_json(args.json, guidance_dict(g)))
     if image is not None:
         p, _ = _map_format(args.map)
-        _write_bytes(p, fmt, image)
+        io.write_bytes_atomic(p, image, kind=fmt)
         written.append(p)
     print(g.text, end="")
     progress(1.0, "wrote " + ", ".join(str(w) for w in written))

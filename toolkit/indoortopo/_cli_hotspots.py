@@ -156,11 +156,8 @@ def run(args, progress):
                     progress)
     written = stats.write_hotspots(result, out, table=args.table)
     if html is not None:
-        from .io.atomic import atomic_path
         p = report.check_report_path(args.report)
-        with atomic_path(p) as tmp:
-            tmp.write_text(html, encoding="utf-8")
-        written.append(p)
+        written.append(io.write_text(p, html, kind="html"))
     if args.maps:
         written.append(report.save_maps(result, args.maps))
     for line in result.summary():

@@ -202,9 +202,7 @@ def run(args, progress):
     csv = profile_csv(result.profile, result.route, transform=plan.transform) if args.table else None
     written = io.write_layers(args.output, result.layers)
     if png is not None:
-        with io.atomic_output(args.profile, "png") as tmp:
-            with open(tmp, "wb") as fh:
-                fh.write(png)
+        io.write_bytes_atomic(args.profile, png, kind="png")
         written.append(args.profile)
     if csv is not None:
         written.append(io.write_text(args.table, csv))

@@ -69,7 +69,7 @@ names (a shared file system); ``http(s)://`` plans are downloaded by the
 worker.
 """
 
-import csv
+import contextlib
 import datetime as _dt
 import hashlib
 import json
@@ -348,20 +348,18 @@ def read_manifest(path, **defaults):
     suffix = p.suffix.lower()
     rows = []
     if suffix == ".csv":
-        try:
-            with open(p, newline="", encoding="utf-8-sig") as fh:
-                reader = csv.DictReader(fh)
-                if not reader.fieldnames or "path" not in [f.strip().lower() for f in reader.fieldnames]:
-                    raise FormatError(f"manifest {p} needs a header row with a 'path' column "
-                                      f"(columns: {', '.join(MANIFEST_COLUMNS)})")
-                for i, row in enumerate(reader, start=2):
-                    if None in row:
-                        raise FormatError(f"manifest {p}, line {i}: more cells than header columns")
-                    if all(_blank(v) for v in row.values()):
-                        continue
-                    rows.append((f"manifest {p}, line {i}", row))
-        except (UnicodeDecodeError, csv.Error) as exc:
-            raise FormatError(f"cannot read the CSV manifest {p}: {exc}") from None
+        from .io import iter_csv
+        with contextlib.closing(iter_csv(p, what="CSV manifest")) as records:
+            fieldnames = next(records)
+            if not fieldnames or "path" not in [f.strip().lower() for f in fieldnames]:
+                raise FormatError(f"manifest {p} needs a header row with a 'path' column "
+                                  f"(columns: {', '.join(MANIFEST_COLUMNS)})")
+            for i, row in records:
+                if None in row:
+                    raise FormatError(f"manifest {p}, line {i}: more cells than header columns")
+                if all(_blank(v) for v in row.values()):
+                    continue
+                rows.append((f"manifest {p}, line {i}", row))
     elif suffix in (".yaml", ".yml"):
         from .io import read_yaml
         doc = read_yaml(p, what="YAML manifest")
@@ -445,26 +443,9 @@ def load_plans(plans, **defaults):
 
 
 def _header_shape(path):
-    """(rows, cols) of a plan from its header, without reading the pixels."""
-    p = Path(path)
-    suffix = p.suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        from .io import read_yaml
-        image = read_yaml(p, what="ROS map YAML")["image"]
-        if not isinstance(image, str):
-            raise FormatError(f"ROS map YAML {p}: 'image' must be a file name")
-        return _header_shape(p.parent / image)
-    if suffix == ".map":
-        with open(p, "rb") as fh:
-            head = fh.read(256).decode("ascii", "replace").split("\n")[:4]
-        if head and head[0].lower().startswith("type"):
-            kv = dict(line.split()[:2] for line in head[1:] if len(line.split()) >= 2)
-            return int(kv["height"]), int(kv["width"])
-    import rasterio
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        with rasterio.open(p) as ds:
-            return ds.height, ds.width
+    """(rows, cols) of a plan from its header, without reading the pixels (:func:`indoortopo.io.plan_shape`)."""
+    from .io import plan_shape
+    return plan_shape(path)
 
 
 def estimate_memory(plan):

@@ -84,7 +84,6 @@ plan's metres per map unit when known (else a map unit is a metre).
 """
 
 import heapq
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,7 +104,7 @@ from ._building_alternatives import (
 )
 from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_building
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
-from .io import Floorplan, finite_number, read_yaml, short_repr
+from .io import Floorplan, finite_number, parse_json_file, read_yaml, short_repr
 from .io import geographic_problem as _geographic_problem, read_floorplan_any_crs as _read_floorplan
 from .routing import WEIGHTINGS, Router
 from .vector import local_crs, pixel_to_map
@@ -601,10 +600,7 @@ def _read_spec(path):
     if p.suffix.lower() in (".yaml", ".yml"):
         spec = read_yaml(p, what="building file")
     elif p.suffix.lower() == ".json":
-        try:
-            spec = json.loads(p.read_text(encoding="utf-8"))
-        except ValueError as exc:
-            raise FormatError(f"{p} is not valid JSON: {exc}") from None
+        spec = parse_json_file(p)
     else:
         raise FormatError(f"{p}: a building file must end in .yaml, .yml or .json")
     if not isinstance(spec, dict):
@@ -705,10 +701,7 @@ def read_connectors(path):
         raise InputFileError(f"connector layer {str(p)!r} does not exist")
     records = []
     if p.suffix.lower() in (".geojson", ".json"):
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except ValueError as exc:
-            raise FormatError(f"{p} is not valid GeoJSON: {exc}") from None
+        data = parse_json_file(p, kind="GeoJSON")
         feats = data.get("features") if isinstance(data, dict) else None
         if feats is None:
             raise FormatError(f"{p}: expected a GeoJSON FeatureCollection")

@@ -65,7 +65,7 @@ from shapely.geometry import LineString
 
 from . import _validate
 from .errors import ArgumentError, OutputPathError
-from .io import Floorplan, atomic_output, check_output_path
+from .io import Floorplan, check_output_path, write_bytes_atomic
 from .routing import Route, Router, _job_router, route_layer
 from .vector import local_crs
 
@@ -1033,13 +1033,7 @@ def write_map(path, router, route, guidance, *, title=None, dpi=120):
     """
     p, fmt = _map_format(path)
     data = render_map(router, route, guidance, fmt=fmt, title=title, dpi=dpi)
-    _write_bytes(p, fmt, data)
-    return p
-
-
-def _write_bytes(p, fmt, data):
-    with atomic_output(p, fmt) as tmp:
-        tmp.write_bytes(data)
+    return write_bytes_atomic(p, data, kind=fmt)
 
 
 # ---------------------------------------------------------------------------

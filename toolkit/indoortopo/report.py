@@ -445,10 +445,7 @@ def write_report(result, path, *, title=None):
     """Write :func:`render_report` to ``path`` (``.html``) atomically; returns the path."""
     p = check_report_path(path)
     text = render_report(result, title=title)
-    with atomic_output(p, "html") as tmp:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-    return p
+    return write_text(p, text, kind="html")
 
 
 def save_maps(result, path, *, dpi=200):

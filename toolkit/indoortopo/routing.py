@@ -855,13 +855,8 @@ def write_profile_png(path, profile, *, title=None, unit="map units"):
     -------
     pathlib.Path
     """
-    from .io import atomic_output
-    data = _profile_png_bytes(profile, title=title, unit=unit)
-    with atomic_output(path, "png") as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-    from pathlib import Path
-    return Path(path).expanduser()
+    from .io import write_bytes_atomic
+    return write_bytes_atomic(path, _profile_png_bytes(profile, title=title, unit=unit), kind="png")
 
 
 # ---------------------------------------------------------------------------
