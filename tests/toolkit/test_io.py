@@ -34,6 +34,7 @@ from indoortopo.errors import (
     InputFileError,
     MemoryLimitError,
     OutputPathError,
+    OutputWriteError,
 )
 from indoortopo.io import (
     Floorplan,
@@ -1024,6 +1025,61 @@ def test_write_json(tmp_path):
     with pytest.raises(ArgumentError, match="cannot write .*obj.json as JSON"):
         write_json(tmp_path / "obj.json", {"x": object()})
     assert listing(tmp_path) == ["summary.json"]
+
+
+
+def test_plan_shape_reads_headers_as_read_floorplan_does(tmp_path):
+    tif = tmp_path / "plan.tif"
+    grey = np.zeros((7, 3), dtype=np.uint8)
+    grey[2:5, 1] = 255
+    write_test_raster(tif, grey)
+    path = tmp_path / "tiny.map"
+    path.write_text(MOVINGAI)
+    for plan in (tif, path, ros_map(tmp_path)):
+        assert tio.plan_shape(plan) == read_floorplan(plan).free.shape
+    assert tio.plan_shape(path) == (3, 4)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("type octile\nheight 3\nmap\n....\n", r"line 3: the header lacks width"),
+        ("type octile\nheight 3\nwidth 4\nhieght 5\nmap\n", r"line 4: expected 'height H', 'width W' or 'map'"),
+        ("type octile\nheight 0\nwidth 4\nmap\n", r"height and width must be positive, got 0 x 4"),
+    ],
+)
+def test_plan_shape_is_strict_about_movingai_headers(tmp_path, text, message):
+    path = tmp_path / "bad.map"
+    path.write_text(text)
+    with pytest.raises(FormatError, match=message):
+        tio.plan_shape(path)
+
+
+def test_plan_shape_is_strict_about_ros_yaml(tmp_path):
+    with pytest.raises(FormatError, match="'negate' must be 0 or 1"):
+        tio.plan_shape(ros_map(tmp_path, negate=2))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("image: maps/floor.pgm\norigin: [0, 0, 0]\n")
+    with pytest.raises(FormatError, match="bad.yaml lacks the key 'resolution'"):
+        tio.plan_shape(bad)
+    with pytest.raises(InputFileError, match="names the image .*missing.pgm, which does not exist"):
+        tio.plan_shape(ros_map(tmp_path, image="missing.pgm", write_image=False))
+
+
+def test_write_bytes_atomic(tmp_path):
+    target = tmp_path / "map.svg"
+    target.write_bytes(b"old")
+    assert tio.write_bytes_atomic(target, b"<svg/>", kind="svg") == target
+    assert target.read_bytes() == b"<svg/>"
+    assert tio.write_bytes_atomic(target, "caf\u00e9\r\n", kind="svg").read_bytes() == b"caf\xc3\xa9\r\n"
+    with pytest.raises(ArgumentError, match="data must be bytes or str, got list"):
+        tio.write_bytes_atomic(target, [1], kind="svg")
+    with pytest.raises(OutputPathError, match="must end in .png"):
+        tio.write_bytes_atomic(target, b"x", kind="png")
+    with pytest.raises(OutputWriteError, match="map.svg"):  # cannot be encoded: fails as a write, old file kept
+        tio.write_bytes_atomic(target, "\ud800", kind="svg")
+    assert target.read_bytes() == b"caf\xc3\xa9\r\n"
+    assert listing(tmp_path) == ["map.svg"]
 
 
 def test_write_text_replaces_atomically(tmp_path):
