@@ -154,7 +154,7 @@ def _read_label_raster(path, transform, crs, pyramid, what, fix):
     from . import io as _io
     from .vector import local_crs
 
-    with _io._OpenRaster(path) as opened:
+    with _io.OpenRaster(path) as opened:
         ds = opened.ds
         if ds.count < 1:
             raise FormatError(f"{what} {path} has no bands; give the --labels raster of 'indoortopo rooms'")
