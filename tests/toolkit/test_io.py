@@ -34,6 +34,7 @@ from indoortopo.errors import (
     InputFileError,
     MemoryLimitError,
     OutputPathError,
+    OutputWriteError,
 )
 from indoortopo.io import (
     Floorplan,
@@ -105,9 +106,15 @@ def list_layers(path):
 
 
 def test_module_doctests():
-    result = doctest.testmod(tio)
-    assert result.attempted >= 4
-    assert result.failed == 0
+    import importlib
+    import pkgutil
+
+    attempted = 0
+    for info in pkgutil.iter_modules(tio.__path__):
+        result = doctest.testmod(importlib.import_module(f"indoortopo.io.{info.name}"))
+        assert result.failed == 0, info.name
+        attempted += result.attempted
+    assert attempted >= 4
 
 
 def test_io_does_not_import_numba():
@@ -115,7 +122,7 @@ def test_io_does_not_import_numba():
     import subprocess
     import sys
 
-    toolkit = str(Path(tio.__file__).resolve().parents[1])
+    toolkit = str(Path(tio.__file__).resolve().parents[2])
     code = "import sys, indoortopo.io; print('numba' in sys.modules)"
     env = dict(os.environ, PYTHONPATH=toolkit)
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
@@ -671,7 +678,7 @@ def test_ros_yaml_alias_bomb_is_refused_with_status_2(tmp_path, key, capsys):
 
 
 def test_yaml_expansion_limit_counts_every_use_of_an_anchor(tmp_path, monkeypatch):
-    monkeypatch.setattr(tio, "YAML_MAX_NODES", 1000)
+    monkeypatch.setattr(tio.formats, "YAML_MAX_NODES", 1000)
     f = tmp_path / "m.yaml"
     # a shared mapping used 10 times: 1 + 10 * (1 + 2 * 2 + 2) + ... nodes, well under 1000
     f.write_text("d: &d {pixel_size: 0.05, band: 1}\nplans:\n"
@@ -690,7 +697,7 @@ def test_yaml_that_contains_itself_or_is_too_large_is_refused(tmp_path, monkeypa
     f.write_text("image: x.pgm\nresolution: 0.1\norigin: &o [0, 0, *o]\n")
     with pytest.raises(FormatError, match="alias .* inside its own anchor"):
         read_floorplan(f)
-    monkeypatch.setattr(tio, "YAML_MAX_BYTES", 100)
+    monkeypatch.setattr(tio.formats, "YAML_MAX_BYTES", 100)
     f.write_text("image: x.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n# " + "padding " * 20 + "\n")
     with pytest.raises(FormatError, match=r"floor.yaml has 210 bytes, more than the 100 bytes a YAML file may have"):
         read_floorplan(f)
@@ -1020,6 +1027,61 @@ def test_write_json(tmp_path):
     assert listing(tmp_path) == ["summary.json"]
 
 
+
+def test_plan_shape_reads_headers_as_read_floorplan_does(tmp_path):
+    tif = tmp_path / "plan.tif"
+    grey = np.zeros((7, 3), dtype=np.uint8)
+    grey[2:5, 1] = 255
+    write_test_raster(tif, grey)
+    path = tmp_path / "tiny.map"
+    path.write_text(MOVINGAI)
+    for plan in (tif, path, ros_map(tmp_path)):
+        assert tio.plan_shape(plan) == read_floorplan(plan).free.shape
+    assert tio.plan_shape(path) == (3, 4)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("type octile\nheight 3\nmap\n....\n", r"line 3: the header lacks width"),
+        ("type octile\nheight 3\nwidth 4\nhieght 5\nmap\n", r"line 4: expected 'height H', 'width W' or 'map'"),
+        ("type octile\nheight 0\nwidth 4\nmap\n", r"height and width must be positive, got 0 x 4"),
+    ],
+)
+def test_plan_shape_is_strict_about_movingai_headers(tmp_path, text, message):
+    path = tmp_path / "bad.map"
+    path.write_text(text)
+    with pytest.raises(FormatError, match=message):
+        tio.plan_shape(path)
+
+
+def test_plan_shape_is_strict_about_ros_yaml(tmp_path):
+    with pytest.raises(FormatError, match="'negate' must be 0 or 1"):
+        tio.plan_shape(ros_map(tmp_path, negate=2))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("image: maps/floor.pgm\norigin: [0, 0, 0]\n")
+    with pytest.raises(FormatError, match="bad.yaml lacks the key 'resolution'"):
+        tio.plan_shape(bad)
+    with pytest.raises(InputFileError, match="names the image .*missing.pgm, which does not exist"):
+        tio.plan_shape(ros_map(tmp_path, image="missing.pgm", write_image=False))
+
+
+def test_write_bytes_atomic(tmp_path):
+    target = tmp_path / "map.svg"
+    target.write_bytes(b"old")
+    assert tio.write_bytes_atomic(target, b"<svg/>", kind="svg") == target
+    assert target.read_bytes() == b"<svg/>"
+    assert tio.write_bytes_atomic(target, "caf\u00e9\r\n", kind="svg").read_bytes() == b"caf\xc3\xa9\r\n"
+    with pytest.raises(ArgumentError, match="data must be bytes or str, got list"):
+        tio.write_bytes_atomic(target, [1], kind="svg")
+    with pytest.raises(OutputPathError, match="must end in .png"):
+        tio.write_bytes_atomic(target, b"x", kind="png")
+    with pytest.raises(OutputWriteError, match="map.svg"):  # cannot be encoded: fails as a write, old file kept
+        tio.write_bytes_atomic(target, "\ud800", kind="svg")
+    assert target.read_bytes() == b"caf\xc3\xa9\r\n"
+    assert listing(tmp_path) == ["map.svg"]
+
+
 def test_write_text_replaces_atomically(tmp_path):
     path = write_text(tmp_path / "report.txt", "first\n")
     assert path.read_text() == "first\n"
@@ -1086,7 +1148,7 @@ def test_memory_check_env_limit(monkeypatch):
 def test_memory_check_real_machine(monkeypatch):
     monkeypatch.delenv("INDOORTOPO_MEMORY_LIMIT", raising=False)
     memory_check((100, 100), 40, what="tiny job")  # passes on any machine
-    available = tio._available_memory()
+    available = tio.available_memory()
     assert available is None or available > 0
     if available is not None:
         with pytest.raises(MemoryLimitError, match="huge job needs about"):

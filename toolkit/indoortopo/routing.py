@@ -46,7 +46,7 @@ from . import _routing_kernels as _rk
 from . import _validate
 from .errors import ArgumentError, FloorplanError
 from ._room_input import plan_rooms
-from .io import Floorplan, atomic_output, memory_check
+from .io import Floorplan, memory_check, write_bytes_atomic
 from .pyramid import Pyramid, contraction_pyramid
 from .vector import local_crs, pixel_to_map
 
@@ -1085,12 +1085,7 @@ def write_profile_png(path, profile, *, title=None, unit="map units"):
     -------
     pathlib.Path
     """
-    data = _profile_png_bytes(profile, title=title, unit=unit)
-    with atomic_output(path, "png") as tmp:
-        with open(tmp, "wb") as fh:
-            fh.write(data)
-    from pathlib import Path
-    return Path(path).expanduser()
+    return write_bytes_atomic(path, _profile_png_bytes(profile, title=title, unit=unit), kind="png")
 
 
 # ---------------------------------------------------------------------------
