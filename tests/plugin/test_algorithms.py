@@ -14,7 +14,7 @@ from conftest import CRS
 import processing
 
 ROOM_FIELDS = {"room_id", "area", "walkable", "perimeter", "max_height", "kernel_lvl", "door_count"}
-DOOR_FIELDS = {"door_id", "room_a", "room_b", "width", "clearance"}
+DOOR_FIELDS = {"door_id", "room_a", "room_b", "width", "clearance", "narrow"}
 
 
 def _fields(layer):

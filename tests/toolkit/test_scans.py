@@ -338,3 +338,48 @@ def test_cli_bad_unknown_exits_2(tmp_path, capsys):
     assert cli.main(["rooms", str(path), "-o", str(tmp_path / "x.gpkg"), "--unknown", "grey", "-q"]) == 2
     assert "--unknown must be a grey value" in capsys.readouterr().err
     assert not (tmp_path / "x.gpkg").exists()
+
+
+# ---------------------------------------------------------------------------
+# narrow doors
+# ---------------------------------------------------------------------------
+
+
+def three_room_scan(gap):
+    """Three 2 x 2 m rooms (0.05 m pixels) in unknown space: a 1 m door, then a ``gap``-pixel gap."""
+    free = np.zeros((60, 150), bool)
+    wall = np.zeros_like(free)
+    wall[9:51, 9:141] = True
+    for c0 in (10, 55, 100):
+        free[10:50, c0:c0 + 40] = True
+    free[20:40, 50:55] = True  # 1.0 m door
+    free[27:27 + gap, 95:100] = True  # the gap, 5 px long
+    base = io.floorplan_from_array(free, pixel_size=0.05)
+    return io.Floorplan(base.free, base.transform, None, "three rooms", ~free & ~wall)
+
+
+@pytest.mark.parametrize("gap, narrow", [(6, 1), (12, 0)])
+def test_narrow_door_marked_and_reported(gap, narrow):
+    plan = three_room_scan(gap)
+    messages = []
+    res = rooms_job(plan, progress=lambda f, m: messages.append(m))
+    doors = res.layers["doors"]
+    through_gap = doors[doors.geometry.centroid.x > 95 * 0.05]  # the gap's door, east of the wide one
+    assert len(through_gap) == 1
+    assert float(through_gap.width.iloc[0]) == pytest.approx(gap * 0.05)
+    assert through_gap.narrow.tolist() == [narrow]
+    assert doors.narrow.tolist() == (doors.width < 0.5).astype(int).tolist()
+    report = [m for m in messages if "narrower than 0.5 m" in m]
+    k = int(doors.narrow.sum())
+    assert report == ([f"{k} of {len(doors)} doors narrower than 0.5 m: gaps in scanned walls or between clutter, "
+                       "check them (doors layer field narrow = 1)"] if k else [])
+
+
+def test_narrow_needs_the_pixel_size():
+    from indoortopo import vector
+
+    res = rooms_job(three_room_scan(6))
+    kw = {"transform": res.plan.transform, "crs": res.plan.crs}
+    assert vector.door_layer(res.rooms, **kw).narrow.tolist() == [0] * res.rooms.doors.count
+    assert vector.door_layer(res.rooms, pixel_size=0.05, **kw).narrow.tolist() == res.layers["doors"].narrow.tolist()
+    assert res.rooms.doors.narrow(0.05, min_width_m=0.2).tolist() == [False] * res.rooms.doors.count

@@ -18,7 +18,7 @@ from ._validate import Progress
 from .errors import ArgumentError
 from .io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
-from .rooms import Rooms, _check_needs_pixel_size, _default_steps, _method_options, segment_rooms
+from .rooms import NARROW_DOOR_M, Rooms, _check_needs_pixel_size, _default_steps, _method_options, segment_rooms
 from .tree import ComponentTree, component_tree
 
 __all__ = ["RoomsResult", "PyramidResult", "TreeResult", "rooms_job", "pyramid_job", "tree_job",
@@ -91,7 +91,8 @@ class RoomsResult:
     def layers(self):
         if self._progress:
             self._progress(0.9, "vectorising rooms, doors and adjacency")
-        return _vector().room_layers(self.rooms, transform=self.plan.transform, crs=self.plan.crs)
+        return _vector().room_layers(self.rooms, transform=self.plan.transform, crs=self.plan.crs,
+                                     pixel_size=self.plan.metres_per_pixel)
 
     @cached_property
     def tree_layers(self):
@@ -244,4 +245,9 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None,
         prog(0.8, rooms.notes)
     extra = f", {rooms.unassigned} free px unassigned" if rooms.unassigned else ""
     prog(0.8, f"{rooms.count} rooms, {rooms.doors.count} doors{extra}")
+    if scan and plan.metres_per_pixel is not None and rooms.doors.count:
+        k = int(np.count_nonzero(rooms.doors.narrow(plan.metres_per_pixel)))
+        if k:
+            prog(0.8, f"{k} of {rooms.doors.count} doors narrower than {NARROW_DOOR_M:g} m: gaps in scanned "
+                      "walls or between clutter, check them (doors layer field narrow = 1)")
     return RoomsResult(plan=plan, pyramid=pyr, rooms=rooms, _tree=tree, _progress=prog)

@@ -18,6 +18,11 @@ from .tree import ComponentTree, component_tree
 __all__ = ["Rooms", "Doors", "METHODS", "segment_rooms", "rooms_from_basins"]
 
 
+# Doors narrower than this (metres, wall to wall) are marked ``narrow`` in the
+# doors layer; on a scan the rooms job reports how many (gaps in scanned walls).
+NARROW_DOOR_M = 0.5
+
+
 @dataclass(frozen=True, eq=False)
 class Doors:
     """Doors: topological borders between two rooms, one entry per connected piece.
@@ -58,6 +63,18 @@ class Doors:
     def length_pixels(self):
         """ndarray of float64, shape (d,): length of each door line in pixel units."""
         return np.hypot(*(self.ends[:, 1] - self.ends[:, 0]).T)
+
+    def narrow(self, pixel_size, *, min_width_m=None):
+        """ndarray of bool, shape (d,): doors whose line is narrower than ``min_width_m`` metres.
+
+        ``pixel_size`` is the plan's metres per pixel; ``min_width_m``
+        defaults to :data:`NARROW_DOOR_M` (0.5 m).  On a scan such a door is
+        mostly a gap in a scanned wall or between clutter, not a door a
+        person walks through: the doors layer marks it (field ``narrow``)
+        and the rooms job reports the count.
+        """
+        limit = NARROW_DOOR_M if min_width_m is None else min_width_m
+        return self.length_pixels() * float(pixel_size) < limit
 
 
 @dataclass(frozen=True, eq=False)

@@ -158,9 +158,15 @@ def room_layer(rooms, *, transform, crs):
     }, geoms, crs, transform)
 
 
-def door_layer(rooms, *, transform, crs):
-    """Door lines from wall to wall with door_id, room_a, room_b, width (map units)."""
+def door_layer(rooms, *, transform, crs, pixel_size=None):
+    """Door lines from wall to wall with door_id, room_a, room_b, width (map units), clearance, narrow.
+
+    ``narrow`` is 1 for a door narrower than
+    :data:`indoortopo.rooms.NARROW_DOOR_M` (0.5 m) when ``pixel_size``
+    (metres per pixel) is given, else 0 (see :meth:`indoortopo.rooms.Doors.narrow`).
+    """
     d = rooms.doors
+    narrow = d.narrow(pixel_size) if pixel_size is not None else np.zeros(d.count, dtype=bool)
     ends = pixel_to_map(transform, d.ends)
     geoms = [LineString(e) for e in ends]
     return _frame({
@@ -169,6 +175,7 @@ def door_layer(rooms, *, transform, crs):
         "room_b": d.room_b.astype(np.int64),
         "width": np.hypot(*(ends[:, 1] - ends[:, 0]).T) if d.count else np.empty(0),
         "clearance": d.clearance.astype(np.int64),
+        "narrow": narrow.astype(np.int64),
     }, geoms, crs, transform)
 
 
@@ -186,10 +193,13 @@ def adjacency_layer(rooms, *, transform, crs):
     }, geoms, crs, transform)
 
 
-def room_layers(rooms, *, transform, crs):
-    """The ``rooms``, ``doors`` and ``adjacency`` layers as a dict of GeoDataFrames."""
+def room_layers(rooms, *, transform, crs, pixel_size=None):
+    """The ``rooms``, ``doors`` and ``adjacency`` layers as a dict of GeoDataFrames.
+
+    ``pixel_size`` (metres per pixel, optional) sets the doors' ``narrow`` field.
+    """
     return {"rooms": room_layer(rooms, transform=transform, crs=crs),
-            "doors": door_layer(rooms, transform=transform, crs=crs),
+            "doors": door_layer(rooms, transform=transform, crs=crs, pixel_size=pixel_size),
             "adjacency": adjacency_layer(rooms, transform=transform, crs=crs)}
 
 
