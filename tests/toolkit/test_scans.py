@@ -164,6 +164,19 @@ def test_line_gaps_closes_the_gaps_of_a_dotted_row():
     assert not _scans._line_gaps(occ, free, 2, 20, 0.5).any()  # too sparse (10 of 28 pixels)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_dotted_columns_are_the_rows_of_the_transpose(seed):
+    rng = np.random.default_rng(seed)
+    shape = (int(rng.integers(5, 90)), int(rng.integers(60, 200)))  # more than one block of 64 columns
+    occ = rng.random(shape) < rng.uniform(0.1, 0.6)
+    free = ~occ & (rng.random(shape) < 0.8)
+    got = np.zeros(shape, dtype=bool)
+    _scans._dotted_cols(occ, free, got, 3, 8, 0.3)
+    want = _scans._line_gaps(np.ascontiguousarray(occ.T), np.ascontiguousarray(free.T), 3, 8, 0.3).T
+    assert want.any()
+    np.testing.assert_array_equal(got, want)
+
+
 def dotted_wall_scan():
     """Two 2 x 2.5 m rooms (0.05 m pixels) split by a wall seen as dots every third pixel (0.1 m gaps)."""
     free = np.zeros((70, 110), bool)

@@ -113,6 +113,7 @@ KERNELS = {
         "_row_counts": "(int32[:, ::1],)",
         "_room_stats": "(int32[:, ::1], int32[:, :], int64, int64)",
         "_dotted_rows": "(boolean[:, ::1], boolean[:, ::1], boolean[:, ::1], int64, int64, float64)",
+        "_dotted_cols": "(boolean[:, ::1], boolean[:, ::1], boolean[:, ::1], int64, int64, float64)",
     },
 }
 

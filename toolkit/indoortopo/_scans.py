@@ -118,6 +118,45 @@ def _dotted_rows(occ, free, out, max_gap, min_run, min_fill):
             n = 1
 
 
+@_pjit
+def _dotted_cols(occ, free, out, max_gap, min_run, min_fill):
+    """:func:`_dotted_rows` along the columns, without transposing: blocks of 64 columns walk the rows together.
+
+    A column's band is the column and its neighbours; the state of each
+    column's run (first and last occupied row, occupied count) is kept per
+    column, so the result is that of :func:`_dotted_rows` on the transposed
+    arrays, transposed back (and OR-ed into ``out``).
+    """
+    rows, cols = occ.shape
+    nblk = (cols + 63) // 64
+    for bi in nb.prange(nblk):
+        c0 = bi * 64
+        c1 = min(cols, c0 + 64)
+        start = np.full(c1 - c0, -1, dtype=np.int64)
+        last = np.full(c1 - c0, -1, dtype=np.int64)
+        cnt = np.zeros(c1 - c0, dtype=np.int64)
+        for r in range(rows + 1):
+            for c in range(c0, c1):
+                k = c - c0
+                b = False
+                if r < rows:
+                    b = occ[r, c] or (c > 0 and occ[r, c - 1]) or (c + 1 < cols and occ[r, c + 1])
+                if b and last[k] >= 0 and r - last[k] - 1 <= max_gap:
+                    cnt[k] += 1
+                    last[k] = r
+                    continue
+                if not b and r < rows:
+                    continue
+                if last[k] >= 0 and last[k] - start[k] + 1 >= min_run and cnt[k] >= min_fill * (last[k] - start[k] + 1):
+                    for x in range(start[k] + 1, last[k]):
+                        if free[x, c] and not (occ[x, c] or (c > 0 and occ[x, c - 1])
+                                               or (c + 1 < cols and occ[x, c + 1])):
+                            out[x, c] = True
+                start[k] = r
+                last[k] = r
+                cnt[k] = 1
+
+
 def _line_gaps(occ, free, max_gap, min_run, min_fill):
     """Free pixels in the gaps of dotted wall lines along the rows of ``occ`` (see :data:`WALL_GAP_M`)."""
     out = np.zeros(occ.shape, dtype=np.bool_)
@@ -132,9 +171,12 @@ def wall_gaps(free, occupied, pixel_size, max_gap_m, run_m=None, fill=None):
     fill = WALL_FILL if fill is None else fill
     g = int(round(max_gap_m / pixel_size))
     L = int(round(run_m / pixel_size))
-    rows = _line_gaps(occupied, free, g, L, fill)
-    cols = _line_gaps(np.ascontiguousarray(occupied.T), np.ascontiguousarray(free.T), g, L, fill).T
-    return rows | cols
+    occ = np.ascontiguousarray(occupied, dtype=np.bool_)
+    fr = np.ascontiguousarray(free, dtype=np.bool_)
+    out = np.zeros(occ.shape, dtype=np.bool_)
+    _dotted_rows(occ, fr, out, int(g), int(L), float(fill))
+    _dotted_cols(occ, fr, out, int(g), int(L), float(fill))  # the columns' gaps OR-ed in
+    return out
 
 
 @_pjit
@@ -392,43 +434,55 @@ def _room_stats(labels, height, n, nt):
     return out_area, out_top, out_at
 
 
-def absorb_small(labels, max_pixels, rounds=3):
-    """Give every room of at most ``max_pixels`` pixels to the neighbour it shares the longest border with, in place.
+def absorb_small(area, a, b, max_pixels, rounds=3):
+    """Give every room of at most ``max_pixels`` pixels to the neighbour it shares the longest border with.
 
     Pieces of one room cut apart by the turned grid and by clutter, too small
     to be rooms; a room only joins a larger neighbour, so no cycle forms.
-    Rooms with no neighbour stay.
+    Rooms with no neighbour stay.  ``area`` is the pixels per label 0..n and
+    ``a``, ``b`` the boundary pairs of :func:`label_pairs` (one entry per
+    pair of 8-neighbours): the rounds work on the table of label pairs with
+    their border lengths, not on the raster.  Returns the look-up table
+    (old label -> new label, 0 stays 0).
     """
-    zero = np.zeros((labels.shape[0] + 2, labels.shape[1] + 2), dtype=np.int32)
+    n = area.size - 1
+    m = n + 1
+    key, w = np.unique(a.astype(np.int64) * m + b.astype(np.int64), return_counts=True)
+    a, b = key // m, key % m
+    total = np.arange(m, dtype=np.int64)
+    area = area.astype(np.int64)
     for _ in range(rounds):
-        n = int(labels.max())
-        area = np.bincount(labels.ravel(), minlength=n + 1)
         small = (area <= max_pixels) & (area > 0)
         small[0] = False
         if not small.any():
-            return labels
-        a, b = label_pairs(labels, zero)[:2]
-        a = a.astype(np.int64)
-        b = b.astype(np.int64)
-        src, dst = np.r_[a, b], np.r_[b, a]
+            break
+        src, dst, cnt = np.r_[a, b], np.r_[b, a], np.r_[w, w]
         keep = small[src] & ((area[dst] > area[src]) | ((area[dst] == area[src]) & (dst < src)))
-        src, dst = src[keep], dst[keep]
+        src, dst, cnt = src[keep], dst[keep], cnt[keep]
         if not src.size:
-            return labels
-        key, count = np.unique(src * (n + 1) + dst, return_counts=True)
-        s, t = key // (n + 1), key % (n + 1)
+            break
+        key, inv = np.unique(src * m + dst, return_inverse=True)
+        count = np.bincount(inv.ravel(), weights=cnt, minlength=key.size).astype(np.int64)
+        s, t = key // m, key % m
         order = np.lexsort((-area[t], -count, s))  # per small room: longest border, then the larger room
         s, t = s[order], t[order]
         first = np.r_[True, s[1:] != s[:-1]]
-        lut = np.arange(n + 1, dtype=np.int64)
+        lut = np.arange(m, dtype=np.int64)
         lut[s[first]] = t[first]
         for _ in range(64):  # follow chains of small rooms joining ever larger ones
             nxt = lut[lut]
             if (nxt == lut).all():
                 break
             lut = nxt
-        labels[...] = lut[labels]
-    return labels
+        total = lut[total]
+        area = np.bincount(lut, weights=area, minlength=m).astype(np.int64)
+        a, b = lut[a], lut[b]  # the border table of the merged rooms: same pixel pairs, new labels
+        keep = a != b
+        a, b, w = np.minimum(a, b)[keep], np.maximum(a, b)[keep], w[keep]
+        key, inv = np.unique(a * m + b, return_inverse=True)
+        w = np.bincount(inv.ravel(), weights=w, minlength=key.size).astype(np.int64)
+        a, b = key // m, key % m
+    return total
 
 
 def scan_options(method, options, pixel_size=None):
@@ -492,13 +546,21 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
             frag = ray_fragments(free, unknown, limit)
             dropped = int(np.count_nonzero(frag))
             labels[frag] = 0
-        absorb_small(labels, int(ABSORB_M2 / pixel_size ** 2))
+    # one pass of boundary pairs, before the small pieces merge: the merge
+    # works on its table and the doors take the pairs whose rooms still differ
+    pairs = label_pairs(labels, pyramid._padded)
+    area0 = np.bincount(labels.ravel(), minlength=r2.count + 1)
+    if pixel_size is not None:
+        merged = absorb_small(area0, pairs[0], pairs[1], int(ABSORB_M2 / pixel_size ** 2))
+    else:
+        merged = np.arange(area0.size, dtype=np.int64)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
-    present = np.bincount(labels.ravel(), minlength=r2.count + 1)[1:] > 0
+    present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
     old = np.flatnonzero(present) + 1
     lut = np.zeros(r2.count + 1, dtype=np.int32)
     lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
+    lut = lut[merged]
     labels = lut[labels]
     n = int(old.size)
     kernels = tuple(r2.kernels[k - 1] for k in old)
@@ -506,9 +568,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     area = area[1:]
     max_height = top[1:].astype(np.int32)
     rep = np.stack([at[1:] // labels.shape[1], at[1:] % labels.shape[1]], axis=1).astype(np.int64)
-    pairs = label_pairs(labels, pyramid._padded)
-    ident = np.arange(n + 1, dtype=np.int32)
-    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), ident, n, pyramid._mask, pyramid._padded)
+    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), lut, n, pyramid._mask, pyramid._padded)
     result = _rooms.Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                           kernel_level=max_height - 1, kernels=kernels, doors=doors, method=method,
                           walkable=area, unassigned=unassigned)
