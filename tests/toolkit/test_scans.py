@@ -187,6 +187,28 @@ def test_dotted_wall_splits_a_scan(monkeypatch):
     assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
 
 
+def long_wall_scan():
+    """A 6 m long room beside a 6 m corridor (0.05 m pixels); the wall between them is seen as 0.75 m pieces with
+    0.75 m gaps (wider than a dotted wall's gaps, as wide as a door): half of it is occupied."""
+    free = np.zeros((110, 140), bool)
+    free[10:100, 10:130] = True                     # 4.5 x 6 m: the room (rows 10-69) and the corridor (71-99)
+    free[70, 10:130] = (np.arange(10, 130) - 10) % 30 >= 15
+    wall = ndimage.binary_dilation(free, EIGHT) & ~free
+    wall[70, 10:130] = ~free[70, 10:130]
+    return free, ~free & ~wall
+
+
+def test_long_wall_with_door_wide_gaps_splits_a_scan(monkeypatch):
+    free, unknown = long_wall_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2
+    assert r.labels[40, 70] != r.labels[85, 70]
+    assert (r.labels[free] > 0).all() and r.area.sum() == free.sum()
+    assert _scans.islands(r, free) == 0 and r.doors.count >= 1
+    monkeypatch.setattr(_scans, "LONG_WALL_GAP_M", None)  # the dotted walls' 0.5 m gaps alone leave it open
+    assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
+
+
 # ---------------------------------------------------------------------------
 # turned plans
 # ---------------------------------------------------------------------------

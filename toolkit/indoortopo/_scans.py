@@ -30,7 +30,12 @@ So on a scan the room step (:func:`segment_scan`)
    :data:`WALL_FILL` of a run of at least :data:`WALL_RUN_M` are one wall,
    and its gaps are blocked in the plan the pyramid is built on.  The
    labels are then spread back over those pixels, and doors are found on
-   the plan itself, so the gaps stay passable in the room graph;
+   the plan itself, so the gaps stay passable in the room graph.  A second
+   pass does the same for *long walls*: gaps up to a door's width
+   (:data:`LONG_WALL_GAP_M`) in runs of at least :data:`LONG_WALL_RUN_M`
+   that are mostly wall (:data:`LONG_WALL_FILL`), so an office whose
+   scanned wall along the corridor is dotted keeps its door shut for the
+   pyramid and does not flow into the corridor;
 3. segments with the merge method's ``persistence`` at
    :data:`PERSISTENCE_M` (in layers of the pixel size; :data:`PERSISTENCE`
    layers without one) and its ``contact`` rule at :data:`CONTACT`
@@ -82,6 +87,14 @@ ABSORB_M2 = 0.5
 WALL_GAP_M = 0.5
 WALL_RUN_M = 2.0
 WALL_FILL = 0.3
+#: Long walls: a second pass closes gaps of up to LONG_WALL_GAP_M (a door's width: the doors in the wall, and
+#: glass or shelves as wide as a door) in runs of at least LONG_WALL_RUN_M (a room's side, longer than the dotted
+#: walls' runs) that are at least LONG_WALL_FILL occupied (a wall with a door in it).  A room whose wall along the
+#: corridor is dotted and has its door in it then stays apart from the corridor; the doors are found on the plan
+#: itself, so they stay doors in the room graph.  None: off.
+LONG_WALL_GAP_M = 1.0
+LONG_WALL_RUN_M = 3.0
+LONG_WALL_FILL = 0.45
 
 
 @_pjit
@@ -468,6 +481,8 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         occupied = ~free if unknown is None else ~free & ~unknown
         occ2 = turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
         closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
+        if LONG_WALL_GAP_M is not None:
+            closed |= wall_gaps(free2, occ2, pixel_size, LONG_WALL_GAP_M, LONG_WALL_RUN_M, LONG_WALL_FILL)
         if not closed.any():
             closed = None
     if closed is not None:
