@@ -164,14 +164,20 @@ def test_line_gaps_closes_the_gaps_of_a_dotted_row():
     assert not _scans._line_gaps(occ, free, 2, 20, 0.5).any()  # too sparse (10 of 28 pixels)
 
 
+def walled_scan(free, line):
+    """(free, unknown) of a scan: ``free`` walled in by a pixel of occupied space, and the blocked pixels of
+    ``line`` (an index) occupied too; the rest is unknown."""
+    wall = ndimage.binary_dilation(free, EIGHT) & ~free
+    wall[line] = ~free[line]
+    return free, ~free & ~wall
+
+
 def dotted_wall_scan():
     """Two 2 x 2.5 m rooms (0.05 m pixels) split by a wall seen as dots every third pixel (0.1 m gaps)."""
     free = np.zeros((70, 110), bool)
     free[10:60, 10:100] = True
     free[10:60, 55] = np.arange(10, 60) % 3 != 0
-    wall = ndimage.binary_dilation(free, EIGHT) & ~free
-    wall[10:60, 55] = ~free[10:60, 55]
-    return free, ~free & ~wall
+    return walled_scan(free, np.s_[10:60, 55])
 
 
 def test_dotted_wall_splits_a_scan(monkeypatch):
@@ -193,9 +199,7 @@ def long_wall_scan():
     free = np.zeros((110, 140), bool)
     free[10:100, 10:130] = True                     # 4.5 x 6 m: the room (rows 10-69) and the corridor (71-99)
     free[70, 10:130] = (np.arange(10, 130) - 10) % 30 >= 15
-    wall = ndimage.binary_dilation(free, EIGHT) & ~free
-    wall[70, 10:130] = ~free[70, 10:130]
-    return free, ~free & ~wall
+    return walled_scan(free, np.s_[70, 10:130])
 
 
 def test_long_wall_with_door_wide_gaps_splits_a_scan(monkeypatch):

@@ -67,8 +67,11 @@ _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 #: Turn the plan upright when its walls are at least this many degrees off the image axes (a smaller skew
 #: costs the pyramid little, and the resampling more) ...
 MIN_SKEW_DEG = 5.0
-#: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions).
-MIN_AGREEMENT = 0.15
+#: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions;
+#: about 0 for a plan without a dominant direction).  Rays fanning into unknown space border the free space in
+#: every direction and dilute it: scans whose walls all share one direction measure 0.13-0.34 (rose2-dev, wild),
+#: two of them (ubremen_map10 and map16, 0.149) were left skewed at 0.15.
+MIN_AGREEMENT = 0.1
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
 PERSISTENCE = 2
 CONTACT = 0.15
