@@ -177,14 +177,20 @@ def test_dotted_columns_are_the_rows_of_the_transpose(seed):
     np.testing.assert_array_equal(got, want)
 
 
+def walled_scan(free, line):
+    """(free, unknown) of a scan: ``free`` walled in by a pixel of occupied space, and the blocked pixels of
+    ``line`` (an index) occupied too; the rest is unknown."""
+    wall = ndimage.binary_dilation(free, EIGHT) & ~free
+    wall[line] = ~free[line]
+    return free, ~free & ~wall
+
+
 def dotted_wall_scan():
     """Two 2 x 2.5 m rooms (0.05 m pixels) split by a wall seen as dots every third pixel (0.1 m gaps)."""
     free = np.zeros((70, 110), bool)
     free[10:60, 10:100] = True
     free[10:60, 55] = np.arange(10, 60) % 3 != 0
-    wall = ndimage.binary_dilation(free, EIGHT) & ~free
-    wall[10:60, 55] = ~free[10:60, 55]
-    return free, ~free & ~wall
+    return walled_scan(free, np.s_[10:60, 55])
 
 
 def test_dotted_wall_splits_a_scan(monkeypatch):
@@ -197,6 +203,26 @@ def test_dotted_wall_splits_a_scan(monkeypatch):
     assert (r.labels[free] > 0).all() and r.area.sum() == free.sum()
     assert _scans.islands(r, free) == 0 and r.doors.count >= 1
     monkeypatch.setattr(_scans, "WALL_GAP_M", None)  # without the rule the gaps join the halves
+    assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
+
+
+def long_wall_scan():
+    """A 6 m long room beside a 6 m corridor (0.05 m pixels); the wall between them is seen as 0.75 m pieces with
+    0.75 m gaps (wider than a dotted wall's gaps, as wide as a door): half of it is occupied."""
+    free = np.zeros((110, 140), bool)
+    free[10:100, 10:130] = True                     # 4.5 x 6 m: the room (rows 10-69) and the corridor (71-99)
+    free[70, 10:130] = (np.arange(10, 130) - 10) % 30 >= 15
+    return walled_scan(free, np.s_[70, 10:130])
+
+
+def test_long_wall_with_door_wide_gaps_splits_a_scan(monkeypatch):
+    free, unknown = long_wall_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2
+    assert r.labels[40, 70] != r.labels[85, 70]
+    assert (r.labels[free] > 0).all() and r.area.sum() == free.sum()
+    assert _scans.islands(r, free) == 0 and r.doors.count >= 1
+    monkeypatch.setattr(_scans, "LONG_WALL_GAP_M", None)  # the dotted walls' 0.5 m gaps alone leave it open
     assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
 
 

@@ -30,7 +30,12 @@ So on a scan the room step (:func:`segment_scan`)
    :data:`WALL_FILL` of a run of at least :data:`WALL_RUN_M` are one wall,
    and its gaps are blocked in the plan the pyramid is built on.  The
    labels are then spread back over those pixels, and doors are found on
-   the plan itself, so the gaps stay passable in the room graph;
+   the plan itself, so the gaps stay passable in the room graph.  A second
+   pass does the same for *long walls*: gaps up to a door's width
+   (:data:`LONG_WALL_GAP_M`) in runs of at least :data:`LONG_WALL_RUN_M`
+   that are mostly wall (:data:`LONG_WALL_FILL`), so an office whose
+   scanned wall along the corridor is dotted keeps its door shut for the
+   pyramid and does not flow into the corridor;
 3. segments with the merge method's ``persistence`` at
    :data:`PERSISTENCE_M` (in layers of the pixel size; :data:`PERSISTENCE`
    layers without one) and its ``contact`` rule at :data:`CONTACT`
@@ -62,8 +67,11 @@ _pjit = nb.njit(cache=True, nogil=True, parallel=True)
 #: Turn the plan upright when its walls are at least this many degrees off the image axes (a smaller skew
 #: costs the pyramid little, and the resampling more) ...
 MIN_SKEW_DEG = 5.0
-#: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions).
-MIN_AGREEMENT = 0.15
+#: ... and their directions agree (|mean of exp(4 i theta)|, 1 = all walls along two perpendicular directions;
+#: about 0 for a plan without a dominant direction).  Rays fanning into unknown space border the free space in
+#: every direction and dilute it: scans whose walls all share one direction measure 0.13-0.34 (rose2-dev, wild),
+#: two of them (ubremen_map10 and map16, 0.149) were left skewed at 0.15.
+MIN_AGREEMENT = 0.1
 #: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
 PERSISTENCE = 2
 CONTACT = 0.15
@@ -82,6 +90,14 @@ ABSORB_M2 = 0.5
 WALL_GAP_M = 0.5
 WALL_RUN_M = 2.0
 WALL_FILL = 0.3
+#: Long walls: a second pass closes gaps of up to LONG_WALL_GAP_M (a door's width: the doors in the wall, and
+#: glass or shelves as wide as a door) in runs of at least LONG_WALL_RUN_M (a room's side, longer than the dotted
+#: walls' runs) that are at least LONG_WALL_FILL occupied (a wall with a door in it).  A room whose wall along the
+#: corridor is dotted and has its door in it then stays apart from the corridor; the doors are found on the plan
+#: itself, so they stay doors in the room graph.  None: off.
+LONG_WALL_GAP_M = 1.0
+LONG_WALL_RUN_M = 3.0
+LONG_WALL_FILL = 0.45
 
 
 @_pjit
@@ -522,6 +538,8 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         occupied = ~free if unknown is None else ~free & ~unknown
         occ2 = turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
         closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
+        if LONG_WALL_GAP_M is not None:
+            closed |= wall_gaps(free2, occ2, pixel_size, LONG_WALL_GAP_M, LONG_WALL_RUN_M, LONG_WALL_FILL)
         if not closed.any():
             closed = None
     if closed is not None:
