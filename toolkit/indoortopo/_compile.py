@@ -70,7 +70,7 @@ KERNELS = {
         "_find_chords": "(uint8[::1], uint64[::1], int64, int64, int64, int64, int64, int64, float64, float64,"
                         " float64, int64[:, :, ::1], int64[::1], int64, int64)",
         "_shortest": "(int64[:, ::1], int64)",
-        "fill_from_neighbours": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1])",
+        "fill_from_neighbours": "(int32[:, ::1], boolean[:, ::1], int64[::1], int64[::1])",
     },
     "_furniture": {
         "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64, int64, int64)",

@@ -355,11 +355,13 @@ def _with_openings(pyramid, method, options, pixel_size):
         options = dict(options, _specks=_methods.cut_specks(blocked, rr, cc, **options))
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
-    labels = r.labels  # the cut tree's own array, not shared with the caller
+    # the cut tree's own array, not shared with the caller; contiguous (a copy when it is a
+    # view of the padded basins), as the scans' call passes it, so one compiled version serves both
+    labels = np.ascontiguousarray(r.labels)
     _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
     area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
     area = area.astype(np.int64)
-    return replace(r, area=area, walkable=area), pyr
+    return replace(r, labels=labels, area=area, walkable=area), pyr
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
