@@ -437,31 +437,6 @@ def _compile_command(args, progress):
                      if failed else ""))
 
 
-#: Modules a command needs only at its end (to write its layers): imported in a
-#: thread of their own while the command reads the plan and runs its job, whose
-#: compiled kernels release the GIL, so that the two overlap.
-_IMPORT_AHEAD = {"rooms": (".vector",), "demo": (".vector",)}
-
-
-def _import_ahead(command):
-    """Start importing the modules of ``command`` in a background thread (returned; None for none)."""
-    import threading
-    modules = _IMPORT_AHEAD.get(command, ())
-
-    def run():
-        for name in modules:
-            try:
-                importlib.import_module(name, __package__)
-            except Exception:  # the command imports it again where it needs it, and says why it fails
-                return
-
-    if not modules:
-        return None
-    thread = threading.Thread(target=run, name="indoortopo-import-ahead")
-    thread.start()
-    return thread
-
-
 def main(argv=None):
     """Run the command line; returns the exit status (0 ok, 2 bad input, 130 interrupted)."""
     parser = _parser()
@@ -470,13 +445,11 @@ def main(argv=None):
         parser.print_help()
         return 2
     progress = _Reporter(args.quiet)
-    ahead = None
     try:
         run = getattr(args, "run", None) or {
             "rooms": _rooms, "pyramid": _pyramid, "evaluate": _evaluate, "demo": _demo,
             "compile": _compile_command}[args.command]
-        _guard(args, parser)  # imports numpy and rasterio: the thread below shares none of theirs
-        ahead = _import_ahead(args.command)
+        _guard(args, parser)
         if args.command == "batch":  # resumable plan by plan: it commits each plan itself
             run(args, progress)
         else:
@@ -489,7 +462,4 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("indoortopo: interrupted; no output was left half-written", file=sys.stderr)
         return 130
-    finally:
-        if ahead is not None:
-            ahead.join()
     return 0
