@@ -14,14 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import LineString
 
-from .vector import local_crs
+from .vector import layer_frame
 
 __all__ = ["Leg", "Transfer", "BuildingRoute", "route_legs_layer"]
-
-
-def _frame(columns, geometry, crs, transform):
-    import geopandas as gpd
-    return gpd.GeoDataFrame(columns, geometry=geometry, crs=local_crs(crs, transform))
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,7 +128,7 @@ def route_legs_layer(broute, building):
         if i < len(broute.transfers):
             s += "; then " + broute.instructions[2 * i + 1]
         instr.append(s)
-    return _frame({
+    return layer_frame({
         "leg": np.arange(1, n + 1, dtype=np.int64),
         "floor": [lg.floor for lg in broute.legs],
         "level": np.array([f.level for f in fl], dtype=np.int64),

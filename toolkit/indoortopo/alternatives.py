@@ -69,7 +69,8 @@ from . import _routing_kernels as _rk
 from . import _validate
 from .errors import ArgumentError
 from .io import Floorplan
-from .routing import Route, Router, _frame, _job_router
+from .routing import Route, Router, _job_router
+from .vector import layer_frame
 
 __all__ = ["METHODS", "DISTINCT", "Alternative", "Alternatives", "AlternativesResult",
            "alternatives", "alternatives_job", "alternatives_layer", "parse_distinct"]
@@ -1043,7 +1044,7 @@ def alternatives_layer(alts, *, transform, crs):
     Field names fit shapefiles.
     """
     rs = alts.routes
-    return _frame({
+    return layer_frame({
         "rank": np.array([a.rank for a in rs], dtype=np.int64),
         "length": [a.route.length for a in rs],
         "cost": [a.route.cost for a in rs],

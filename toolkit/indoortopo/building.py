@@ -102,13 +102,13 @@ from ._building_alternatives import (
     alternatives_for,
     building_alternatives_layer,
 )
-from ._building_core import BuildingRoute, Leg, Transfer, _at, _frame, route_legs_layer
+from ._building_core import BuildingRoute, Leg, Transfer, _at, route_legs_layer
 from ._building_guidance import BuildingGuidance, BuildingInstruction, guide_route
 from .errors import ArgumentError, FloorplanError, FormatError, InputFileError
 from .io import Floorplan, finite_number, parse_json_file, read_yaml, short_repr
 from .io import geographic_problem as _geographic_problem, read_floorplan_any_crs as _read_floorplan
 from .routing import WEIGHTINGS, Router
-from .vector import local_crs, pixel_to_map
+from .vector import layer_frame, local_crs, pixel_to_map
 
 __all__ = ["Floor", "Connector", "Building", "Problem", "BuildingRooms", "BuildingRouter",
            "BuildingRoute", "Leg", "Transfer", "CONNECTOR_KINDS", "STAIRS_FACTOR", "RAMP_FACTOR",
@@ -963,7 +963,7 @@ def connector_layer(building):
     for k in ("level", "step_free", "row", "col"):
         cols[k] = np.array(cols[k], dtype=np.int64)
     f0 = building.floors[0].plan
-    return _frame(cols, geoms, building.crs, f0.transform)
+    return layer_frame(cols, geoms, building.crs, f0.transform)
 
 
 @dataclass(frozen=True, eq=False)

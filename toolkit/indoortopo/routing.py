@@ -48,7 +48,7 @@ from .errors import ArgumentError, FloorplanError
 from ._room_input import plan_rooms
 from .io import Floorplan, memory_check, write_bytes_atomic
 from .pyramid import Pyramid, contraction_pyramid
-from .vector import local_crs, pixel_to_map
+from .vector import layer_frame, pixel_to_map
 
 __all__ = ["Router", "Route", "Profile", "Segments", "RouteResult", "WEIGHTINGS", "KINDS",
            "ROUTER_BYTES_PER_PIXEL", "route_job", "route_layer", "segment_layer",
@@ -965,18 +965,13 @@ def default_theta(rooms, pyramid):
 # ---------------------------------------------------------------------------
 
 
-def _frame(columns, geometry, crs, transform):
-    import geopandas as gpd
-    return gpd.GeoDataFrame(columns, geometry=geometry, crs=local_crs(crs, transform))
-
-
 def route_layer(route, *, transform, crs):
     """One line feature: the route with length, cost, weighting, start/goal, n_via, n_pixels, min_height.
 
     ``length`` is in map units, ``min_height`` in layers (the narrowest
     point of the route).
     """
-    return _frame({
+    return layer_frame({
         "route_id": np.array([1], dtype=np.int64),
         "length": [route.length],
         "cost": [route.cost],
@@ -994,7 +989,7 @@ def segment_layer(segments, route, *, transform, crs):
     xy = np.asarray(route.geometry.coords)
     geoms = [LineString(xy[a:b + 1]) for a, b in zip(segments.start, segments.stop)]
     d = route.distance
-    return _frame({
+    return layer_frame({
         "seg_id": np.arange(1, segments.count + 1, dtype=np.int64),
         "kind": [str(k) for k in segments.kind],
         "room_id": segments.room_id,

@@ -20,7 +20,7 @@ from ._trace import trace_rings
 
 _SHAPELY2 = int(shapely.__version__.split(".")[0]) >= 2
 
-__all__ = ["local_crs", "LOCAL_METRE_CRS", "PIXEL_GRID_CRS", "room_layer", "door_layer", "adjacency_layer", "room_layers", "component_layer",
+__all__ = ["local_crs", "layer_frame", "LOCAL_METRE_CRS", "PIXEL_GRID_CRS", "room_layer", "door_layer", "adjacency_layer", "room_layers", "component_layer",
            "tree_layers", "pixel_to_map"]
 
 
@@ -135,7 +135,8 @@ def _polygons(labels, count, transform):
     return out
 
 
-def _frame(columns, geometry, crs, transform):
+def layer_frame(columns, geometry, crs, transform):
+    """A GeoDataFrame of ``columns`` and ``geometry`` in the plan's CRS (:func:`local_crs` without one)."""
     return gpd.GeoDataFrame(columns, geometry=geometry, crs=local_crs(crs, transform))
 
 
@@ -147,7 +148,7 @@ def room_layer(rooms, *, transform, crs):
     is in layers.
     """
     geoms = _polygons(rooms.labels, rooms.count, transform)
-    return _frame({
+    return layer_frame({
         "room_id": np.arange(1, rooms.count + 1, dtype=np.int64),
         "area": np.array([g.area for g in geoms]),
         "walkable": rooms.walkable * abs(transform.determinant),
@@ -169,7 +170,7 @@ def door_layer(rooms, *, transform, crs, pixel_size=None):
     narrow = d.narrow(pixel_size) if pixel_size is not None else np.zeros(d.count, dtype=bool)
     ends = pixel_to_map(transform, d.ends)
     geoms = [LineString(e) for e in ends]
-    return _frame({
+    return layer_frame({
         "door_id": np.arange(d.count, dtype=np.int64),
         "room_a": d.room_a.astype(np.int64),
         "room_b": d.room_b.astype(np.int64),
@@ -186,7 +187,7 @@ def adjacency_layer(rooms, *, transform, crs):
     mids = pixel_to_map(transform, d.ends.mean(axis=1)) if d.count else np.empty((0, 2))
     geoms = [LineString([reps[a - 1], mids[k], reps[b - 1]])
              for k, (a, b) in enumerate(zip(d.room_a, d.room_b))]
-    return _frame({
+    return layer_frame({
         "door_id": np.arange(d.count, dtype=np.int64),
         "room_a": d.room_a.astype(np.int64),
         "room_b": d.room_b.astype(np.int64),
@@ -206,7 +207,7 @@ def room_layers(rooms, *, transform, crs, pixel_size=None):
 def component_layer(components, *, transform, crs):
     """Polygons of the threshold-connected components at ``components.tau``."""
     geoms = _polygons(components.labels, components.count, transform)
-    return _frame({
+    return layer_frame({
         "comp_id": np.arange(1, components.count + 1, dtype=np.int64),
         "tau": np.full(components.count, components.tau, dtype=np.int64),
         "area": np.array([g.area for g in geoms]),
@@ -220,7 +221,7 @@ def tree_layers(tree, *, transform, crs):
     is_kernel[tree.kernels] = 1
     is_max = np.zeros(tree.n_nodes, dtype=np.int64)
     is_max[tree.maximal] = 1
-    nodes = _frame({
+    nodes = layer_frame({
         "node_id": np.arange(tree.n_nodes, dtype=np.int64),
         "level": tree.level.astype(np.int64),
         "area_px": tree.area.astype(np.int64),
@@ -230,7 +231,7 @@ def tree_layers(tree, *, transform, crs):
         "maximal": is_max,
     }, [Point(p) for p in pts], crs, transform)
     child = np.flatnonzero(tree.parent >= 0)
-    links = _frame({
+    links = layer_frame({
         "child": child.astype(np.int64),
         "parent": tree.parent[child].astype(np.int64),
         "level": tree.level[child].astype(np.int64),
