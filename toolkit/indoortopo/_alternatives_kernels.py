@@ -24,7 +24,7 @@ backward tree.
 import numba as nb
 import numpy as np
 
-from ._routing_kernels import offsets
+from ._routing_kernels import offsets, pop_unsettled, push
 
 __all__ = []
 
@@ -82,7 +82,6 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
         The goal's distance (inf if not found).
     """
     off = offsets(width)
-    capacity = pool_node.shape[0]
     use_pm = pm.shape[0] > 0
     use_lab = lab.shape[0] > 0
     use_allow = allow.shape[0] > 0
@@ -151,34 +150,12 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
                             lb = lh
                     if nd + lb > bound:
                         continue
-                if dist[v] == np.inf:
-                    if v < lo:
-                        lo = v
-                    elif v > hi:
-                        hi = v
-                dist[v] = nd
-                parent[v] = k
-                if top == capacity:
+                lo, hi, top = push(v, nd, k, dist, parent, lo, hi, inv_delta, nbuckets,
+                                   head, pool_node, pool_next, top)
+                if top < 0:
                     return False, lo, hi, -1, np.inf
-                b = np.int64(nd * inv_delta) % nbuckets
-                pool_node[top] = v
-                pool_next[top] = head[b]
-                head[b] = top
-                top += 1
                 pending += 1
-        u = -1
-        while pending > 0:
-            b = cur % nbuckets
-            e = head[b]
-            if e < 0:
-                cur += 1
-                continue
-            head[b] = pool_next[e]
-            pending -= 1
-            w_ = pool_node[e]
-            if dist[w_] > 0.0:
-                u = w_
-                break
+        u, cur, pending = pop_unsettled(dist, cur, pending, nbuckets, head, pool_node, pool_next)
         if u < 0:
             break
         du = dist[u]

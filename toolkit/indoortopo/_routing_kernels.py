@@ -49,6 +49,53 @@ def offsets(width):
 
 
 @_jit
+def push(v, nd, k, dist, parent, lo, hi, inv_delta, nbuckets, head, pool_node, pool_next, top):
+    """Lower node ``v``'s distance to ``nd``, reached by direction ``k``, and queue it.
+
+    Widens the touched range ``lo..hi`` when ``v`` is reached for the first
+    time and pushes a pool entry onto the bucket of ``nd``.  Returns the new
+    ``(lo, hi, top)``; ``top`` is -1 when the pool is full (the caller
+    returns, the router grows the pool and searches again).
+    """
+    if dist[v] == np.inf:
+        if v < lo:
+            lo = v
+        elif v > hi:
+            hi = v
+    dist[v] = nd
+    parent[v] = k
+    if top == pool_node.shape[0]:
+        return lo, hi, -1
+    b = np.int64(nd * inv_delta) % nbuckets
+    pool_node[top] = v
+    pool_next[top] = head[b]
+    head[b] = top
+    return lo, hi, top + 1
+
+
+@_jit
+def pop_unsettled(dist, cur, pending, nbuckets, head, pool_node, pool_next):
+    """The first unsettled node of the lowest non-empty bucket from bucket ``cur`` on.
+
+    Pops entries (lazy deletion: an entry of a settled node, ``dist <= 0``,
+    is dropped).  Returns ``(u, cur, pending)``; ``u`` is -1 when no entry
+    is left.
+    """
+    while pending > 0:
+        b = cur % nbuckets
+        e = head[b]
+        if e < 0:
+            cur += 1
+            continue
+        head[b] = pool_next[e]
+        pending -= 1
+        w = pool_node[e]
+        if dist[w] > 0.0:
+            return w, cur, pending
+    return -1, cur, pending
+
+
+@_jit
 def bucket_dijkstra(hp, wtab, width, src, dst, inv_delta, nbuckets, corner_cutting,
                     dist, parent, head, pool_node, pool_next):
     """Shortest path from ``src`` to ``dst`` on the padded height grid ``hp`` (flat).
@@ -92,7 +139,6 @@ def bucket_dijkstra(hp, wtab, width, src, dst, inv_delta, nbuckets, corner_cutti
         grow it and search again).
     """
     off = offsets(width)
-    capacity = pool_node.shape[0]
     lo = src
     hi = src
     settled = 0
@@ -118,35 +164,12 @@ def bucket_dijkstra(hp, wtab, width, src, dst, inv_delta, nbuckets, corner_cutti
                     continue
             nd = du + wtab[k, hu + hv]
             if nd < dist[v]:  # false for blocked (-inf) and settled (<= 0) nodes
-                if dist[v] == np.inf:
-                    if v < lo:
-                        lo = v
-                    elif v > hi:
-                        hi = v
-                dist[v] = nd
-                parent[v] = k
-                if top == capacity:
+                lo, hi, top = push(v, nd, k, dist, parent, lo, hi, inv_delta, nbuckets,
+                                   head, pool_node, pool_next, top)
+                if top < 0:
                     return False, lo, hi, -1
-                b = np.int64(nd * inv_delta) % nbuckets
-                pool_node[top] = v
-                pool_next[top] = head[b]
-                head[b] = top
-                top += 1
                 pending += 1
-        # next: the first unsettled node of the lowest non-empty bucket
-        u = -1
-        while pending > 0:
-            b = cur % nbuckets
-            e = head[b]
-            if e < 0:
-                cur += 1
-                continue
-            head[b] = pool_next[e]
-            pending -= 1
-            w = pool_node[e]
-            if dist[w] > 0.0:
-                u = w
-                break
+        u, cur, pending = pop_unsettled(dist, cur, pending, nbuckets, head, pool_node, pool_next)
         if u < 0:
             break
         du = dist[u]
