@@ -2,7 +2,7 @@
 
 import argparse
 
-from .errors import ArgumentError
+from ..errors import ArgumentError
 
 __all__ = ["add_parser"]
 
@@ -145,7 +145,7 @@ def add_parser(subparsers, reading_options):
     h.add_argument("--no-vertical", action="store_true", help="neighbours only through doors on one floor")
     h.add_argument("--weights", default="doors", metavar="doors|walls|knn:K",
                    help="spatial weights (default: doors)")
-    from ._cli_hotspots import add_min_neighbours_option, add_significance_options
+    from .hotspots import add_min_neighbours_option, add_significance_options
     add_min_neighbours_option(h)
     add_significance_options(h)
     h.add_argument("--method", default="merge", help="room method: merge (default) or paper")
@@ -164,7 +164,7 @@ def _missing(args, progress):
 
 
 def _node(values, option):
-    from ._cli_route import _number
+    from .route import _number
     if not values or len(values) != 3:
         raise ArgumentError(f"{option} needs X Y FLOOR (two map coordinates and a floor id), "
                             f"got {len(values or [])} value(s): {' '.join(values or [])}"
@@ -173,14 +173,14 @@ def _node(values, option):
 
 
 def run_validate(args, progress):
-    from .building import validate_building
+    from ..building import validate_building
     problems = validate_building(args.building)
     for pr in problems:
         print(str(pr))
     errors = [p for p in problems if p.severity == "error"]
     warnings = [p for p in problems if p.severity == "warning"]
     if errors:
-        from .errors import FormatError
+        from ..errors import FormatError
         raise FormatError(f"{args.building}: {len(errors)} error(s), "
                           f"{len(warnings)} warning(s); see above")
     print(f"{args.building}: ok ({len(warnings)} warning(s))")
@@ -188,10 +188,10 @@ def run_validate(args, progress):
 
 
 def run_rooms(args, progress):
-    from . import io
-    from .building import building_rooms, load_building
-    from .rooms import METHODS
-    from ._validate import choice
+    from .. import io
+    from ..building import building_rooms, load_building
+    from ..rooms import METHODS
+    from .._validate import choice
     choice(args.method, tuple(METHODS), "--method")
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.building}")
@@ -203,8 +203,8 @@ def run_rooms(args, progress):
 
 
 def run_route(args, progress):
-    from . import io
-    from .building import BuildingRouter, connector_layer, load_building, route_legs_layer
+    from .. import io
+    from ..building import BuildingRouter, connector_layer, load_building, route_legs_layer
     start = _node(args.start, "--from")
     goal = _node(args.goal, "--to")
     via = [_node(v, "--via") for v in (args.via or [])]
@@ -226,7 +226,7 @@ def run_route(args, progress):
     written = io.write_layers(args.output, {"routes": route_legs_layer(route, b),
                                             "connectors": connector_layer(b)})
     if args.text:
-        from .building import guide_building
+        from ..building import guide_building
         g = guide_building(route, max_instructions=args.max_instructions, router=router)
         written.append(io.write_text(args.text, g.text))
         print(g.text, end="")
@@ -241,9 +241,9 @@ def run_route(args, progress):
 
 
 def _run_alternatives(args, progress, start, goal, via):
-    from . import io
-    from .alternatives import parse_distinct
-    from .building import BuildingRouter, building_alternatives_layer, connector_layer, load_building
+    from .. import io
+    from ..alternatives import parse_distinct
+    from ..building import BuildingRouter, building_alternatives_layer, connector_layer, load_building
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}; "
                             "3 suits most people")
@@ -284,8 +284,8 @@ def _run_alternatives(args, progress, start, goal, via):
 
 
 def run_hotspots(args, progress):
-    from . import io, report, stats
-    from .building import building_hotspots, building_rooms, floor_summary, load_building
+    from .. import io, report, stats
+    from ..building import building_hotspots, building_rooms, floor_summary, load_building
     io.check_output_path(args.output, "vector")
     if args.report:
         report.check_report_path(args.report)

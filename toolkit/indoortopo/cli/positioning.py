@@ -33,7 +33,7 @@ def _fp_options(p, positions=True):
 
 
 def _read_fp(args):
-    from .positioning import read_fingerprints
+    from ..positioning import read_fingerprints
     return read_fingerprints(
         args.fingerprints, layer=args.fp_layer, format=args.format, ap_prefix=args.ap_prefix,
         missing=args.missing if args.missing else 100, track_field=args.track_field,
@@ -42,10 +42,10 @@ def _read_fp(args):
 
 
 def _simulate(args, progress):
-    from . import io
-    from .cli import _read
-    from .jobs import rooms_job
-    from .positioning.simulate import simulate_survey
+    from .. import io
+    from . import _read
+    from ..jobs import rooms_job
+    from ..positioning.simulate import simulate_survey
     io.check_output_path(args.output, "vector")
     if args.rooms_output:
         io.check_output_path(args.rooms_output, "vector")
@@ -67,9 +67,9 @@ def _simulate(args, progress):
 
 
 def _train(args, progress):
-    from . import io
-    from .positioning import OutsideRoomsWarning, label_fingerprints, read_rooms, train_room_classifier
-    from .positioning.report import write_report
+    from .. import io
+    from ..positioning import OutsideRoomsWarning, label_fingerprints, read_rooms, train_room_classifier
+    from ..positioning.report import write_report
     io.check_output_path(args.output, "model")
     if args.report:
         io.check_output_path(args.report, "html")
@@ -105,8 +105,8 @@ def _train(args, progress):
 
 
 def _predict(args, progress):
-    from . import io
-    from .positioning import load_model
+    from .. import io
+    from ..positioning import load_model
     io.check_output_path(args.output, "vector")
     if args.counts:
         io.check_output_path(args.counts, "text")
@@ -124,7 +124,7 @@ def _predict(args, progress):
 
 
 def add_parser(subparsers, reading_options):
-    from ._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
+    from .._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
     p = subparsers.add_parser(
         "positioning", help="room-level Wi-Fi positioning: simulate, train, predict",
         description="Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "

@@ -2,8 +2,8 @@
 
 import argparse
 
-from ._cli_route import add_endpoints, add_room_options, endpoints, room_inputs
-from .errors import ArgumentError
+from .route import add_endpoints, add_room_options, endpoints, room_inputs
+from ..errors import ArgumentError
 
 __all__ = ["add_parser"]
 
@@ -69,8 +69,8 @@ def add_parser(subparsers, reading_options):
 
 
 def run(args, progress):
-    from . import io
-    from .guidance import _map_format, guidance_dict, guidance_job, render_map
+    from .. import io
+    from ..guidance import _map_format, guidance_dict, guidance_job, render_map
 
     start, goal, via = endpoints(args)
     if args.max_instructions < 1:
@@ -83,7 +83,7 @@ def run(args, progress):
         io.check_output_path(args.json, "json")
     fmt = _map_format(args.map)[1] if args.map else None
     progress(0.0, f"reading {args.plan}")
-    from .cli import _read
+    from . import _read
     plan = _read(args)
     result = guidance_job(plan, start, goal, via=via, max_instructions=args.max_instructions,
                           weighting=args.weighting, snap_tolerance=args.snap_tolerance,

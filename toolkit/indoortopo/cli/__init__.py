@@ -7,12 +7,12 @@ import sys
 import time
 from pathlib import Path
 
-from . import __version__
-from .errors import ArgumentError, IndoorTopoError, InputFileError
+from .. import __version__
+from ..errors import ArgumentError, IndoorTopoError, InputFileError
 
 __all__ = ["main"]
 
-#: Commands that live in their own module ``_cli_<name>.py``.  Each module has
+#: Commands that live in their own module ``cli/<name>.py``.  Each module has
 #: ``add_parser(subparsers, reading_options)``, which adds its parser and sets
 #: ``run=function(args, progress)`` as a default on it.
 _EXTRA_COMMANDS = ("route", "hotspots", "positioning", "guide", "building", "batch")
@@ -171,7 +171,7 @@ def _parser():
     e.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
 
     for name in _EXTRA_COMMANDS:
-        importlib.import_module(f"{__package__}._cli_{name}").add_parser(sub, _reading_options)
+        importlib.import_module(f"{__package__}.{name}").add_parser(sub, _reading_options)
 
     d = sub.add_parser(
         "demo", help="run the rooms job on the bundled sample floorplan",
@@ -271,7 +271,7 @@ def _outputs_and_inputs(args, leaf):
 
 def _guard(args, parser):
     """Before any work: refuse outputs that are inputs or one another; repair interrupted runs."""
-    from . import io
+    from .. import io
 
     outputs, inputs = _outputs_and_inputs(args, _leaf_parser(parser, args))
     for name, path in inputs:
@@ -300,12 +300,12 @@ class _Reporter:
 
 
 def _read(args):
-    from .io import read_floorplan
+    from ..io import read_floorplan
     plan = read_floorplan(args.plan, band=args.band, free_threshold=args.free_threshold,
                           invert=args.invert, pixel_size=args.pixel_size,
                           unknown=_unknown_arg(getattr(args, "unknown", "auto")))
     if getattr(args, "crs", None):
-        from .io import with_crs
+        from ..io import with_crs
         plan = with_crs(plan, args.crs, option="--crs")
     return plan
 
@@ -321,15 +321,15 @@ def _say_shapefiles(output, layers, progress):
 
 def _raster_crs(plan):
     """The CRS of the rasters written beside the layers: the plan's, or the same local frame."""
-    from .vector import local_crs
+    from ..vector import local_crs
     return local_crs(plan.crs, plan.transform)
 
 
 def _rooms(args, progress):
-    from . import io
-    from .jobs import rooms_job
-    from .rooms import METHODS
-    from ._validate import choice
+    from .. import io
+    from ..jobs import rooms_job
+    from ..rooms import METHODS
+    from .._validate import choice
     choice(args.method, tuple(METHODS), "--method")
     io.check_output_path(args.output, "vector")
     rasters = {k: getattr(args, k) for k in ("labels", "height", "degree") if getattr(args, k)}
@@ -359,8 +359,8 @@ def _rooms(args, progress):
 
 
 def _pyramid(args, progress):
-    from . import io
-    from .jobs import pyramid_job
+    from .. import io
+    from ..jobs import pyramid_job
     if (args.tau is None) != (args.components is None):
         raise ArgumentError("--tau and --components go together: give both or neither")
     io.check_output_path(args.output, "raster")
@@ -381,8 +381,8 @@ def _pyramid(args, progress):
 
 
 def _evaluate(args, progress):
-    from . import io
-    from .evaluate import evaluate, read_truth
+    from .. import io
+    from ..evaluate import evaluate, read_truth
     if args.output:
         io.check_output_path(args.output, "json")
     progress(0.0, f"reading {args.predicted} and {args.truth}")
@@ -404,7 +404,7 @@ def _evaluate(args, progress):
 
 
 def _demo(args, progress):
-    from .synthetic import sample_path
+    from ..synthetic import sample_path
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     ns = argparse.Namespace(
@@ -419,7 +419,7 @@ def _demo(args, progress):
 
 
 def _compile_command(args, progress):
-    from . import _compile
+    from .. import _compile
     if args.processes is not None and args.processes < 1:
         raise ArgumentError(f"--processes must be at least 1, got {args.processes}")
     todo = _compile.cold()
@@ -453,7 +453,7 @@ def main(argv=None):
         if args.command == "batch":  # resumable plan by plan: it commits each plan itself
             run(args, progress)
         else:
-            from .io import output_set
+            from ..io import output_set
             with output_set():  # every output of the command is replaced together, at the end
                 run(args, progress)
     except IndoorTopoError as exc:

@@ -3,7 +3,7 @@
 import argparse
 import math
 
-from .errors import ArgumentError
+from ..errors import ArgumentError
 
 __all__ = ["add_parser"]
 
@@ -120,7 +120,7 @@ def add_room_options(p):
 
 def room_inputs(args):
     """``(rooms, room_options)`` for the jobs from the options of :func:`add_room_options`."""
-    from ._room_input import Named
+    from .._room_input import Named
 
     if args.rooms and args.labels:
         raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")
@@ -175,8 +175,8 @@ def _pair(values, option):
 
 
 def run(args, progress):
-    from . import io
-    from .routing import _profile_png_bytes, profile_csv, route_job
+    from .. import io
+    from ..routing import _profile_png_bytes, profile_csv, route_job
 
     start, goal, via = endpoints(args)
     if args.alternatives is not None:
@@ -190,7 +190,7 @@ def run(args, progress):
     if args.table:
         io.check_output_path(args.table, "text")
     progress(0.0, f"reading {args.plan}")
-    from .cli import _read
+    from . import _read
     plan = _read(args)
     want_profile = bool(args.profile or args.table)
     result = route_job(plan, start, goal, via=via, weighting=args.weighting, blend=args.blend,
@@ -219,8 +219,8 @@ def run(args, progress):
 
 
 def _run_alternatives(args, progress, start, goal, via):
-    from . import io
-    from .alternatives import alternatives_job, parse_distinct
+    from .. import io
+    from ..alternatives import alternatives_job, parse_distinct
 
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}")
@@ -247,7 +247,7 @@ def _run_alternatives(args, progress, start, goal, via):
     rooms, room_options = room_inputs(args)
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.plan}")
-    from .cli import _read
+    from . import _read
     plan = _read(args)
     result = alternatives_job(plan, start, goal, k=args.alternatives, weighting=args.weighting,
                               blend=args.blend, corner_cutting=args.corner_cutting,

@@ -4,7 +4,7 @@ import argparse
 import sys
 import warnings
 
-from .errors import ArgumentError
+from ..errors import ArgumentError
 
 __all__ = ["add_parser", "add_significance_options", "add_min_neighbours_option"]
 
@@ -110,7 +110,7 @@ def add_parser(subparsers, reading_options):
 
 
 def run(args, progress):
-    from . import io, report, stats
+    from .. import io, report, stats
 
     if args.grid is not None and args.events is None:
         raise ArgumentError("--grid counts events: it needs --events, not --field")
@@ -151,7 +151,7 @@ def run(args, progress):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     html = report.render_report(result) if args.report else None
     progress(0.85, "writing outputs")
-    from .cli import _say_shapefiles
+    from . import _say_shapefiles
     _say_shapefiles(out, {"hotspots": None, **({"grid": None} if result.grid is not None else {})},
                     progress)
     written = stats.write_hotspots(result, out, table=args.table)

@@ -5,7 +5,7 @@ import sys
 import time
 import warnings
 
-from .errors import IndoorTopoError
+from ..errors import IndoorTopoError
 
 __all__ = ["add_parser", "ProgressBar"]
 
@@ -115,10 +115,10 @@ def add_parser(subparsers, reading_options):
 
 
 def run(args, progress):
-    from . import batch
+    from .. import batch
 
     if getattr(args, "unknown", "auto") != "auto":
-        from .errors import ArgumentError
+        from ..errors import ArgumentError
         raise ArgumentError("--unknown does not apply to batch: each plan's unknown grey is detected "
                             "(auto); remove --unknown")
     defaults = {}
