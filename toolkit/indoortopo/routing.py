@@ -44,7 +44,7 @@ from shapely.geometry import LineString
 from . import _compile
 from . import _routing_kernels as _rk
 from . import _validate
-from .errors import ArgumentError, FloorplanError
+from .errors import Arg, ArgumentError, FloorplanError, Message
 from ._room_input import plan_rooms
 from .io import Floorplan, memory_check, write_bytes_atomic
 from .pyramid import Pyramid, contraction_pyramid
@@ -237,7 +237,7 @@ def _positive(value, name, *, allow_none=True):
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
             or not math.isfinite(value) or value < 0:
-        raise ArgumentError(f"{name} must be a finite number >= 0, got {value!r}")
+        raise ArgumentError(Message(Arg(name, bare=True), f" must be a finite number >= 0, got {value!r}"))
     return float(value)
 
 
@@ -469,9 +469,10 @@ class Router:
             near = f"the nearest walkable pixel centre is {dd[i]:.4g} map units away"
         else:
             near = "no walkable pixel is near"
-        raise ArgumentError(
-            f"{name} {_fmt((x, y))} is in a wall or other blocked area and {near}, more than "
-            f"snap_tolerance={tol:.4g}; move the point into a room or raise snap_tolerance")
+        raise ArgumentError(Message(
+            f"{name} {_fmt((x, y))} is in a wall or other blocked area and {near}, more than ",
+            Arg("snap_tolerance", tol, fmt=".4g"), "; move the point into a room or raise ",
+            Arg("snap_tolerance", bare=True)))
 
     # ---------------------------------------------------------------- queries
 

@@ -20,7 +20,7 @@ from rasterio.crs import CRS
 from rasterio.enums import ColorInterp, MaskFlags
 from rasterio.errors import CRSError, NotGeoreferencedWarning, RasterioError, RasterioIOError
 
-from ..errors import ArgumentError, BandError, FloorplanError, FormatError, InputFileError
+from ..errors import Arg, ArgumentError, BandError, FloorplanError, FormatError, InputFileError, Message
 from .formats import existing_path, finite_number, read_yaml, short_repr
 from .memory import memory_check
 
@@ -199,14 +199,12 @@ def _check_pixel_size(pixel_size):
     if pixel_size is None:
         return None
     if isinstance(pixel_size, bool) or not isinstance(pixel_size, (int, float, np.integer, np.floating)):
-        raise ArgumentError(
-            f"pixel_size must be a positive number (map units per pixel), got {pixel_size!r}"
-        )
+        raise ArgumentError(Message(
+            Arg("pixel_size", bare=True), f" must be a positive number (map units per pixel), got {pixel_size!r}"))
     value = float(pixel_size)
     if not math.isfinite(value) or value <= 0:
-        raise ArgumentError(
-            f"pixel_size must be a positive number (map units per pixel), got {pixel_size!r}"
-        )
+        raise ArgumentError(Message(
+            Arg("pixel_size", bare=True), f" must be a positive number (map units per pixel), got {pixel_size!r}"))
     return value
 
 
@@ -216,9 +214,9 @@ def _check_threshold(free_threshold):
     if isinstance(free_threshold, bool) or not isinstance(
         free_threshold, (int, float, np.integer, np.floating)
     ):
-        raise ArgumentError(f"free_threshold must be a number, got {free_threshold!r}")
+        raise ArgumentError(Message(Arg("free_threshold", bare=True), f" must be a number, got {free_threshold!r}"))
     if not math.isfinite(float(free_threshold)):
-        raise ArgumentError(f"free_threshold must be finite, got {free_threshold!r}")
+        raise ArgumentError(Message(Arg("free_threshold", bare=True), f" must be finite, got {free_threshold!r}"))
     return free_threshold
 
 
@@ -295,8 +293,8 @@ def _threshold(grey, free_threshold, *, name, error):
         return grey.copy(), "boolean, True = free"
     if np.issubdtype(grey.dtype, np.floating):
         raise error(
-            f"{name} is a floating-point raster (e.g. a DEM); pass free_threshold= "
-            "if it really is a floorplan"
+            Message(f"{name} is a floating-point raster (e.g. a DEM); pass ", Arg("free_threshold"),
+                    " if it really is a floorplan")
         )
     if not np.issubdtype(grey.dtype, np.integer):
         raise error(f"{name} has {grey.dtype} values, which cannot be a floorplan")
@@ -305,14 +303,14 @@ def _threshold(grey, free_threshold, *, name, error):
     default = _DEFAULT_THRESHOLD.get(grey.dtype)
     if default is None:
         raise error(
-            f"{name} has {grey.dtype} values and there is no default threshold for them; "
-            "pass free_threshold= (pixels with grey >= it are free)"
+            Message(f"{name} has {grey.dtype} values and there is no default threshold for them; "
+                    "pass ", Arg("free_threshold"), " (pixels with grey >= it are free)")
         )
     return grey >= default, _threshold_desc(default)
 
 
 def _threshold_desc(value):
-    return f"free_threshold={value:g}"
+    return Arg("free_threshold", value, fmt="g")
 
 
 def _finish(free, valid, invert, *, name, threshold_desc, allow_all_free):
@@ -323,16 +321,14 @@ def _finish(free, valid, invert, *, name, threshold_desc, allow_all_free):
         free &= valid
     free = np.ascontiguousarray(free, dtype=bool)
     if not free.any():
-        raise FloorplanError(
-            f"{name} has no free pixel with {threshold_desc}; check the threshold"
-            + (" or invert=False" if invert else " or invert=True")
-        )
+        raise FloorplanError(Message(
+            f"{name} has no free pixel with ", threshold_desc, "; check the threshold or try ",
+            Arg("invert", not invert)))
     if not allow_all_free and free.all():
-        raise FloorplanError(
-            f"{name}: every pixel is free with {threshold_desc}; "
-            + ("try invert=False" if invert else "try invert=True (dark floor on light walls?)")
-            + ", raise free_threshold=, or the image has no walls"
-        )
+        raise FloorplanError(Message(
+            f"{name}: every pixel is free with ", threshold_desc, "; try ", Arg("invert", not invert),
+            "" if invert else " (dark floor on light walls?)", ", raise ", Arg("free_threshold"),
+            ", or the image has no walls"))
     return free
 
 
@@ -618,23 +614,21 @@ def read_floorplan_any_crs(path, *, band, free_threshold, invert, pixel_size, un
     pixel_size = _check_pixel_size(pixel_size)
     unknown = _check_unknown(unknown)
     if band is not None and (isinstance(band, bool) or not isinstance(band, (int, np.integer))):
-        raise ArgumentError(f"band must be a 1-based band number (int), got {band!r}")
+        raise ArgumentError(Message(Arg("band", bare=True), f" must be a 1-based band number (int), got {band!r}"))
     suffix = p.suffix.lower()
     if suffix in (".yaml", ".yml"):
         for value, option in ((band, "band"), (free_threshold, "free_threshold"), (pixel_size, "pixel_size")):
             if value is not None:
-                raise ArgumentError(
-                    f"{option}= does not apply to the ROS map YAML {p}: its resolution, "
-                    "negate and free_thresh decide; remove the option"
-                )
+                raise ArgumentError(Message(
+                    Arg(option), f" does not apply to the ROS map YAML {p}: its resolution, "
+                    "negate and free_thresh decide; remove the option"))
         plan = _read_ros_yaml(p, invert)
         return plan if unknown is not None else replace(plan, unknown=None)
     if suffix == ".map" and _looks_like_movingai(p):
         for value, option in ((band, "band"), (free_threshold, "free_threshold")):
             if value is not None:
-                raise ArgumentError(
-                    f"{option}= does not apply to the Moving AI map {p}; remove the option"
-                )
+                raise ArgumentError(Message(
+                    Arg(option), f" does not apply to the Moving AI map {p}; remove the option"))
         return _read_movingai(p, invert, pixel_size)
     plan = _read_raster(p, band, free_threshold, invert, pixel_size, unknown)
     problem = None if geographic_ok else geographic_problem(plan, f"floorplan {p}")
@@ -852,7 +846,7 @@ def _raster_layout(ds, p, band):
     interps = tuple(ds.colorinterp)
     if band is not None:
         if not 1 <= band <= count:
-            raise BandError(f"band={band} is out of range: raster {p} has {count} band(s) (1..{count})")
+            raise BandError(Message(Arg("band", band), f" is out of range: raster {p} has {count} band(s) (1..{count})"))
         return [int(band)], "band"
     expected = {
         2: (ColorInterp.gray, ColorInterp.alpha),
@@ -864,12 +858,11 @@ def _raster_layout(ds, p, band):
     if count in expected:
         if _informative(interps) and interps != expected[count]:
             names = ", ".join(ci.name for ci in interps)
-            raise BandError(
+            raise BandError(Message(
                 f"raster {p} has {count} bands with colour interpretation ({names}), not "
-                f"{'/'.join(ci.name for ci in expected[count])}; pass band=K (1..{count})"
-            )
+                f"{'/'.join(ci.name for ci in expected[count])}; pass ", Arg("band", "K"), f" (1..{count})"))
         return list(range(1, count + 1)), {2: "grey+alpha", 3: "rgb", 4: "rgba"}[count]
-    raise BandError(f"raster {p} has {count} bands; pass band=K (1..{count})")
+    raise BandError(Message(f"raster {p} has {count} bands; pass ", Arg("band", "K"), f" (1..{count})"))
 
 
 def raster_palette(ds):
@@ -909,9 +902,9 @@ def _read_raster(p, band, free_threshold, invert, pixel_size, unknown=None):
         georeferenced = crs is not None or not transform.is_identity
         if pixel_size is not None:
             if georeferenced:
-                raise ArgumentError(
-                    f"pixel_size={pixel_size:g} conflicts with the georeferencing of {p} "
-                    f"(pixel size {math.hypot(transform.a, transform.d):g}); remove pixel_size="
+                raise ArgumentError(Message(
+                    Arg("pixel_size", pixel_size, fmt="g"), f" conflicts with the georeferencing of {p} "
+                    f"(pixel size {math.hypot(transform.a, transform.d):g}); remove ", Arg("pixel_size"))
                 )
             transform = _local_transform(ds.height, pixel_size)
         memory_check((ds.height, ds.width), READ_BYTES_PER_PIXEL, what=f"reading {p}")
@@ -954,7 +947,7 @@ def _read_raster(p, band, free_threshold, invert, pixel_size, unknown=None):
         parts.append(f"world file {world.name}")
     if pixel_size is not None:
         parts.append(f"pixel_size {pixel_size:g}")
-    return Floorplan(free, transform, crs, ", ".join(parts) + ")", unknown)
+    return Floorplan(free, transform, crs, ", ".join(map(str, parts)) + ")", unknown)
 
 
 def _ros_header(p):
