@@ -1,13 +1,13 @@
 """``indoortopo batch``: rooms (and hotspots) for a building portfolio on Dask distributed."""
 
-import argparse
 import sys
 import time
 import warnings
 
-from ..errors import IndoorTopoError
+from ..errors import ArgumentError, IndoorTopoError
+from . import options
 
-__all__ = ["add_parser", "ProgressBar"]
+__all__ = ["ProgressBar"]
 
 _EPILOG = """\
 manifest:
@@ -84,16 +84,14 @@ class ProgressBar:
             self._open = False
 
 
-def add_parser(subparsers, reading_options):
-    p = subparsers.add_parser(
-        "batch", help="rooms (and hotspots) for many plans on a Dask cluster",
-        description="Run the rooms job (and the hotspots job where a floor has an events layer) "
-                    "on every plan of a manifest or folder, in parallel on Dask distributed "
-                    "(a local cluster or a running one), writing one GeoPackage per plan; "
-                    "failures are recorded and the rest go on, reruns skip completed plans.",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p):
+    options.describe(
+        p, "Run the rooms job (and the hotspots job where a floor has an events layer) "
+           "on every plan of a manifest or folder, in parallel on Dask distributed "
+           "(a local cluster or a running one), writing one GeoPackage per plan; "
+           "failures are recorded and the rest go on, reruns skip completed plans.", _EPILOG)
     p.add_argument("manifest", metavar="MANIFEST", help="manifest .csv / .yaml, or a folder of plans")
-    p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    options.output(p, metavar="OUTDIR", help="output folder")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running Dask scheduler (default: start a local cluster)")
     p.add_argument("--workers", type=int, metavar="N",
@@ -107,18 +105,16 @@ def add_parser(subparsers, reading_options):
     p.add_argument("--method", metavar="NAME", help="room method for plans that name none (default merge)")
     p.add_argument("--permutations", type=int, default=999, metavar="N",
                    help="permutations of the hotspots job (default 999)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the hotspots job")
+    options.seed(p, help="random seed of the hotspots job")
     p.add_argument("--no-dashboard", action="store_true", help="do not serve the Dask dashboard")
-    reading_options(p, crs=False)
+    options.reading(p, crs=False)
     p.set_defaults(run=run)
-    return p
 
 
 def run(args, progress):
     from .. import batch
 
     if getattr(args, "unknown", "auto") != "auto":
-        from ..errors import ArgumentError
         raise ArgumentError("--unknown does not apply to batch: each plan's unknown grey is detected "
                             "(auto); remove --unknown")
     defaults = {}

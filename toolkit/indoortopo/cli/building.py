@@ -1,10 +1,9 @@
 """``indoortopo building validate|rooms|route``: multi-floor buildings."""
 
-import argparse
-
 from ..errors import ArgumentError
+from . import options
 
-__all__ = ["add_parser"]
+__all__ = []
 
 _EPILOG = """\
 the building file (YAML or JSON; paths relative to it):
@@ -45,12 +44,9 @@ examples:
       --alternatives 3 -o alternatives.gpkg"""
 
 
-def add_parser(subparsers, reading_options):
-    p = subparsers.add_parser(
-        "building", help="multi-floor buildings: validate, rooms, routes across floors",
-        description="Work with a building: several floor plans joined by stairs, elevators and "
-                    "ramps (connectors), described in a YAML or JSON building file.",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p):
+    options.describe(p, "Work with a building: several floor plans joined by stairs, elevators and "
+                        "ramps (connectors), described in a YAML or JSON building file.", _EPILOG)
     sub = p.add_subparsers(dest="building_command", metavar="ACTION")
     p.set_defaults(run=_missing, quiet=False)
 
@@ -62,7 +58,6 @@ def add_parser(subparsers, reading_options):
                                    "reprojected onto the first floor's grid, reported as info.  "
                                    "Exit status 2 if there is an error.")
     v.add_argument("building", metavar="BUILDING.yaml")
-    v.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     v.set_defaults(run=run_validate)
 
     r = sub.add_parser("rooms", help="rooms, doors, adjacency (with vertical edges) and connectors",
@@ -71,9 +66,8 @@ def add_parser(subparsers, reading_options):
                                    "and vertical edges through connectors, column kind) and "
                                    "connectors, each with a floor column.")
     r.add_argument("building", metavar="BUILDING.yaml")
-    r.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
+    options.output(r, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
     r.add_argument("--method", default="merge", help="room method: merge (default) or paper")
-    r.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     r.set_defaults(run=run_rooms)
 
     t = sub.add_parser("route", help="shortest (or alternative) routes between points on any floors",
@@ -83,15 +77,9 @@ def add_parser(subparsers, reading_options):
                                    "'routes' (one line per floor leg: floor, length, cost, "
                                    "connector at each end, instruction, total_len, total_cost) and "
                                    "'connectors'.",
-                       epilog=_ROUTE_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=_ROUTE_EPILOG, formatter_class=options.RawFormatter)
     t.add_argument("building", metavar="BUILDING.yaml")
-    t.add_argument("--from", dest="start", nargs="*", required=True, metavar="X Y FLOOR",
-                   help="start point (map coordinates) and floor id")
-    t.add_argument("--to", dest="goal", nargs="*", required=True, metavar="X Y FLOOR",
-                   help="goal point (map coordinates) and floor id")
-    t.add_argument("--via", action="append", nargs="*", metavar="X Y FLOOR",
-                   help="waypoint (map coordinates) and floor id, visited in the order given "
-                        "(repeat for more)")
+    options.endpoints(t, floor=True)
     t.add_argument("--weighting", default="height", choices=("height", "plain", "blend"),
                    help="edge weights (default: height)")
     t.add_argument("--blend", type=float, default=0.5, metavar="B",
@@ -102,9 +90,8 @@ def add_parser(subparsers, reading_options):
                    help="add a penalty (--stairs-penalty metres) to every stairs or ramp use")
     t.add_argument("--stairs-penalty", type=float, default=100.0, metavar="METRES",
                    help="penalty for --prefer-elevators (default 100 walking-equivalent metres)")
-    t.add_argument("--snap-tolerance", type=float, metavar="D",
-                   help="largest distance (map units) a point in a wall is moved (default 5 pixels)")
-    t.add_argument("-o", "--output", required=True, metavar="ROUTE.gpkg", help="output .gpkg, .shp or folder")
+    options.snap_tolerance(t)
+    options.output(t, metavar="ROUTE.gpkg", help="output .gpkg, .shp or folder")
     t.add_argument("--text", metavar="STEPS.txt",
                    help="write turn-by-turn instructions (floor changes are steps of their own)")
     t.add_argument("--max-instructions", type=int, default=5, metavar="N",
@@ -127,7 +114,6 @@ def add_parser(subparsers, reading_options):
                         "this share of its length with a kept route (default 0.8)")
     g.add_argument("--max-cost-ratio", type=float, metavar="R",
                    help="drop routes costing more than R times the shortest (default: no limit)")
-    t.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     t.set_defaults(run=run_route)
 
     h = sub.add_parser("hotspots", help="room hot spots over all floors (vertical adjacency included)",
@@ -145,31 +131,19 @@ def add_parser(subparsers, reading_options):
     h.add_argument("--no-vertical", action="store_true", help="neighbours only through doors on one floor")
     h.add_argument("--weights", default="doors", metavar="doors|walls|knn:K",
                    help="spatial weights (default: doors)")
-    from .hotspots import add_min_neighbours_option, add_significance_options
-    add_min_neighbours_option(h)
-    add_significance_options(h)
+    options.min_neighbours(h)
+    options.significance(h)
     h.add_argument("--method", default="merge", help="room method: merge (default) or paper")
-    h.add_argument("-o", "--output", required=True, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
+    options.output(h, metavar="OUT.gpkg", help="output .gpkg, .shp or folder")
     h.add_argument("--report", metavar="REPORT.html",
                    help="also write the HTML report: a section per floor (Gi* map, hot and cold "
                         "rooms) and one for the whole building (totals, Moran's I, weights)")
-    h.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     h.set_defaults(run=run_hotspots)
-    return p
 
 
 def _missing(args, progress):
     raise ArgumentError("give an action: indoortopo building validate|rooms|route BUILDING.yaml "
                         "(see indoortopo building --help)")
-
-
-def _node(values, option):
-    from .route import _number
-    if not values or len(values) != 3:
-        raise ArgumentError(f"{option} needs X Y FLOOR (two map coordinates and a floor id), "
-                            f"got {len(values or [])} value(s): {' '.join(values or [])}"
-                            + ("; repeat --via for each waypoint" if option == "--via" else ""))
-    return (_number(values[0], option), _number(values[1], option), values[2])
 
 
 def run_validate(args, progress):
@@ -205,9 +179,7 @@ def run_rooms(args, progress):
 def run_route(args, progress):
     from .. import io
     from ..building import BuildingRouter, connector_layer, load_building, route_legs_layer
-    start = _node(args.start, "--from")
-    goal = _node(args.goal, "--to")
-    via = [_node(v, "--via") for v in (args.via or [])]
+    start, goal, via = options.points(args, floor=True)
     if args.alternatives is not None:
         return _run_alternatives(args, progress, start, goal, via)
     io.check_output_path(args.output, "vector")
@@ -242,6 +214,7 @@ def run_route(args, progress):
 
 def _run_alternatives(args, progress, start, goal, via):
     from .. import io
+    from .._validate import Progress
     from ..alternatives import parse_distinct
     from ..building import BuildingRouter, building_alternatives_layer, connector_layer, load_building
     if args.alternatives < 1:
@@ -270,7 +243,7 @@ def _run_alternatives(args, progress, start, goal, via):
                                distinct=args.distinct,
                                max_stretch=None if args.max_stretch == 0 else args.max_stretch,
                                max_sharing=args.max_sharing, max_cost_ratio=args.max_cost_ratio,
-                               progress=_validate_sub(progress, 0.1, 0.9))
+                               progress=Progress(progress).sub(0.1, 0.9))
     written = io.write_layers(args.output, {"routes": building_alternatives_layer(alts, b),
                                             "connectors": connector_layer(b)})
     for a in alts.routes:
@@ -285,6 +258,7 @@ def _run_alternatives(args, progress, start, goal, via):
 
 def run_hotspots(args, progress):
     from .. import io, report, stats
+    from .._validate import Progress
     from ..building import building_hotspots, building_rooms, floor_summary, load_building
     io.check_output_path(args.output, "vector")
     if args.report:
@@ -292,7 +266,7 @@ def run_hotspots(args, progress):
     progress(0.0, f"reading {args.building}")
     b = load_building(args.building)
     events = stats.read_events(args.events) if args.events else None
-    rooms = building_rooms(b, method=args.method, progress=_validate_sub(progress, 0.0, 0.6))
+    rooms = building_rooms(b, method=args.method, progress=Progress(progress).sub(0.0, 0.6))
     progress(0.6, "statistics")
     provenance = {"building_file": str(args.building)}
     if args.events:
@@ -308,9 +282,3 @@ def run_hotspots(args, progress):
     print(floor_summary(result).to_string(index=False))
     progress(1.0, "wrote " + ", ".join(str(w) for w in written))
     return result
-
-
-def _validate_sub(progress, start, stop):
-    def sub(fraction, message):
-        return progress(start + (stop - start) * fraction, message)
-    return sub

@@ -1,11 +1,9 @@
 """``indoortopo guide``: turn-by-turn instructions for a route, with a schematic map."""
 
-import argparse
-
-from .route import add_endpoints, add_room_options, endpoints, room_inputs
 from ..errors import ArgumentError
+from . import options
 
-__all__ = ["add_parser"]
+__all__ = []
 
 _EPILOG = """\
 coordinates:
@@ -37,16 +35,14 @@ example:
       --max-instructions 5 -o steps.gpkg --text steps.txt --map steps.png"""
 
 
-def add_parser(subparsers, reading_options):
-    p = subparsers.add_parser(
-        "guide", help="turn-by-turn instructions (at most N) and a schematic route map",
-        description="Find the route between two points and describe it in at most N plain-English "
-                    "instructions (leave the room, go through the door, follow the corridor, cross "
-                    "the hall, turn left/right, arrive), whatever its length; optionally draw a "
-                    "schematic map with the rooms the route crosses and the numbered steps.",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p):
+    options.describe(
+        p, "Find the route between two points and describe it in at most N plain-English "
+           "instructions (leave the room, go through the door, follow the corridor, cross "
+           "the hall, turn left/right, arrive), whatever its length; optionally draw a "
+           "schematic map with the rooms the route crosses and the numbered steps.", _EPILOG)
     p.add_argument("plan", metavar="PLAN", help="floorplan raster")
-    add_endpoints(p)
+    options.endpoints(p)
     p.add_argument("--max-instructions", type=int, default=5, metavar="N",
                    help="largest number of instructions (default 5)")
     p.add_argument("--weighting", default="height", choices=("height", "plain", "blend"),
@@ -55,27 +51,24 @@ def add_parser(subparsers, reading_options):
                    help="compass bearing the person faces at the start (0 = north, 90 = east; the "
                         "image's top on plans without a CRS): the first instruction starts from "
                         "there ('leave the room through the door on your left')")
-    p.add_argument("--snap-tolerance", type=float, metavar="D",
-                   help="largest distance (map units) a point in a wall is moved (default 5 pixels)")
-    p.add_argument("-o", "--output", required=True, metavar="STEPS.gpkg",
-                   help="output .gpkg, .shp or folder")
-    add_room_options(p)
+    options.snap_tolerance(p)
+    options.output(p, metavar="STEPS.gpkg", help="output .gpkg, .shp or folder")
+    options.room_options(p)
     p.add_argument("--text", metavar="STEPS.txt", help="write the instructions as text")
     p.add_argument("--json", metavar="STEPS.json", help="write the instructions as JSON")
     p.add_argument("--map", metavar="SCHEMATIC.png", help="write the schematic map (.png or .svg)")
-    reading_options(p)
+    options.reading(p)
     p.set_defaults(run=run)
-    return p
 
 
 def run(args, progress):
     from .. import io
     from ..guidance import _map_format, guidance_dict, guidance_job, render_map
 
-    start, goal, via = endpoints(args)
+    start, goal, via = options.points(args)
     if args.max_instructions < 1:
         raise ArgumentError(f"--max-instructions must be at least 1, got {args.max_instructions}")
-    rooms, room_options = room_inputs(args)
+    rooms, room_options = options.rooms(args)
     io.check_output_path(args.output, "vector")
     if args.text:
         io.check_output_path(args.text, "text")
@@ -83,8 +76,7 @@ def run(args, progress):
         io.check_output_path(args.json, "json")
     fmt = _map_format(args.map)[1] if args.map else None
     progress(0.0, f"reading {args.plan}")
-    from . import _read
-    plan = _read(args)
+    plan = options.read_plan(args)
     result = guidance_job(plan, start, goal, via=via, max_instructions=args.max_instructions,
                           weighting=args.weighting, snap_tolerance=args.snap_tolerance,
                           rooms=rooms, room_options=room_options, facing=args.facing,

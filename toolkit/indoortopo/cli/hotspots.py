@@ -1,12 +1,12 @@
 """``indoortopo hotspots``: room hot spots (Gi*), LISA and global autocorrelation."""
 
-import argparse
 import sys
 import warnings
 
 from ..errors import ArgumentError
+from . import options
 
-__all__ = ["add_parser", "add_significance_options", "add_min_neighbours_option"]
+__all__ = []
 
 _EPILOG = """\
 values:
@@ -47,39 +47,12 @@ example:
       -o floor2_hot.gpkg --report floor2_hot.html --grid 2"""
 
 
-def add_significance_options(p):
-    """--p-values, --permutations, --seed, --fdr, --alpha (shared with 'building hotspots')."""
-    p.add_argument("--p-values", choices=("normal", "permutation"), default="normal",
-                   help="p-value behind gi_bin and the interpretation: 'normal' (the default, "
-                        "from the Gi* z-score, as ArcGIS's Gi_Bin) or 'permutation' "
-                        "(conditional permutations, two-sided); gi_psim and gi_pnorm are "
-                        "written either way")
-    p.add_argument("--permutations", type=int, default=None, metavar="N",
-                   help="permutations for the pseudo p-values (default: 999, or with --fdr "
-                        "enough for the best room to pass the FDR threshold)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    p.add_argument("--fdr", action="store_true",
-                   help="False Discovery Rate correction (Benjamini-Hochberg)")
-    p.add_argument("--alpha", type=float, default=0.05, metavar="A",
-                   help="significance level for LISA and the interpretation (default 0.05)")
-
-
-def add_min_neighbours_option(p):
-    """--min-neighbours (shared with 'building hotspots')."""
-    p.add_argument("--min-neighbours", type=int, default=None, metavar="N",
-                   help="fewest neighbours of a room under doors/walls weights (default 2): a "
-                        "dead-end room also gets the nearest room one more door away; 0 or 1: "
-                        "plain door contiguity")
-
-
-def add_parser(subparsers, reading_options):
-    p = subparsers.add_parser(
-        "hotspots", help="room hot spots (Gi*), LISA clusters, Moran's I and Geary's C",
-        description="Find the rooms where many more events are found than the average room "
-                    "would suggest (Getis-Ord Gi*, with rooms joined through doors as "
-                    "neighbours), the clusters and outliers (Local Moran's I) and whether the "
-                    "pattern is clustered overall (Moran's I, Geary's C).",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p):
+    options.describe(
+        p, "Find the rooms where many more events are found than the average room "
+           "would suggest (Getis-Ord Gi*, with rooms joined through doors as "
+           "neighbours), the clusters and outliers (Local Moran's I) and whether the "
+           "pattern is clustered overall (Moran's I, Geary's C).", _EPILOG)
     p.add_argument("rooms", metavar="ROOMS.gpkg",
                    help="room layer (GeoPackage of 'indoortopo rooms', or a .shp / folder)")
     src = p.add_mutually_exclusive_group(required=True)
@@ -90,12 +63,12 @@ def add_parser(subparsers, reading_options):
     p.add_argument("--weight-field", metavar="FIELD", help="numeric field of the events: weight of each event")
     p.add_argument("--weights", default="doors", metavar="doors|walls|knn:K",
                    help="neighbours of a room (default: doors)")
-    add_min_neighbours_option(p)
+    options.min_neighbours(p)
     p.add_argument("--binary", action="store_true",
                    help="binary weights for LISA/Moran/Geary (default: row-standardised)")
-    add_significance_options(p)
+    options.significance(p)
     p.add_argument("--per-area", action="store_true", help="values per m2 of room area")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.gpkg",
+    options.output(p, metavar="OUT.gpkg",
                    help="output .gpkg, a folder, or x.shp, which writes x_hotspots.shp (and "
                         "x_grid.shp with --grid)")
     p.add_argument("--table", metavar="STATS.csv",
@@ -104,9 +77,7 @@ def add_parser(subparsers, reading_options):
     p.add_argument("--maps", metavar="MAPS.png", help="also export the maps as .png or .pdf")
     p.add_argument("--grid", type=float, metavar="CELL",
                    help="also run Gi* on a regular grid of this cell size (map units)")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
     p.set_defaults(run=run)
-    return p
 
 
 def run(args, progress):
@@ -151,8 +122,7 @@ def run(args, progress):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     html = report.render_report(result) if args.report else None
     progress(0.85, "writing outputs")
-    from . import _say_shapefiles
-    _say_shapefiles(out, {"hotspots": None, **({"grid": None} if result.grid is not None else {})},
+    options.say_shapefiles(out, {"hotspots": None, **({"grid": None} if result.grid is not None else {})},
                     progress)
     written = stats.write_hotspots(result, out, table=args.table)
     if html is not None:

@@ -1,9 +1,10 @@
 """``indoortopo positioning simulate|train|predict``: room-level Wi-Fi positioning."""
 
-import argparse
 import warnings
 
-__all__ = ["add_parser"]
+from . import options
+
+__all__ = []
 
 _FP_HELP = """\
 fingerprints:
@@ -29,7 +30,6 @@ def _fp_options(p, positions=True):
     g.add_argument("--x", dest="x_field", default="x", metavar="FIELD", help="x field of a CSV (default: x)")
     g.add_argument("--y", dest="y_field", default="y", metavar="FIELD", help="y field of a CSV (default: y)")
     g.add_argument("--crs", metavar="CRS", help="CRS of CSV coordinates (default: the rooms' CRS)")
-    g.add_argument("--quiet", "-q", action="store_true", help="no progress messages")
 
 
 def _read_fp(args):
@@ -43,14 +43,13 @@ def _read_fp(args):
 
 def _simulate(args, progress):
     from .. import io
-    from . import _read
     from ..jobs import rooms_job
     from ..positioning.simulate import simulate_survey
     io.check_output_path(args.output, "vector")
     if args.rooms_output:
         io.check_output_path(args.rooms_output, "vector")
     progress(0.0, f"reading {args.plan}")
-    plan = _read(args)
+    plan = options.read_plan(args)
     result = rooms_job(plan, progress=lambda f, m: progress(0.4 * f, m))
     survey = simulate_survey(
         plan, rooms=result, n_access_points=args.access_points, rooms_per_ap=args.rooms_per_ap,
@@ -123,18 +122,16 @@ def _predict(args, progress):
     return pred
 
 
-def add_parser(subparsers, reading_options):
+def add_arguments(p):
     from .._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
-    p = subparsers.add_parser(
-        "positioning", help="room-level Wi-Fi positioning: simulate, train, predict",
-        description="Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "
-                    "a room classifier on fingerprints labelled by a room layer (with grouped "
-                    "cross-validation and baselines), and predict rooms.",
-        epilog="example:\n  indoortopo rooms floor.tif -o rooms.gpkg\n"
+    options.describe(
+        p, "Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "
+           "a room classifier on fingerprints labelled by a room layer (with grouped "
+           "cross-validation and baselines), and predict rooms.",
+        "example:\n  indoortopo rooms floor.tif -o rooms.gpkg\n"
                "  indoortopo positioning simulate floor.tif -o fp.gpkg --seed 1\n"
                "  indoortopo positioning train rooms.gpkg fp.gpkg -o model.joblib --report report.html\n"
-               "  indoortopo positioning predict model.joblib new_fp.gpkg -o pred.gpkg",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+               "  indoortopo positioning predict model.joblib new_fp.gpkg -o pred.gpkg")
     sub = p.add_subparsers(dest="positioning_command", metavar="ACTION", required=True)
 
     s = sub.add_parser(
@@ -147,13 +144,13 @@ def add_parser(subparsers, reading_options):
         epilog="The rooms are those 'indoortopo rooms PLAN' gives (same ids); --rooms-output "
                "writes them too.\n\nexample:\n  indoortopo positioning simulate floor.tif -o fp.gpkg "
                "--access-points 12 --seed 3",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        formatter_class=options.RawFormatter)
     s.add_argument("plan", metavar="PLAN", help="floorplan raster (metric: distances are in map units)")
-    s.add_argument("-o", "--output", required=True, metavar="FP.gpkg", help="output .gpkg, .shp or folder")
+    options.output(s, metavar="FP.gpkg", help="output .gpkg, .shp or folder")
     s.add_argument("--access-points", type=int, metavar="N",
                    help="number of access points (default: one per --rooms-per-ap rooms)")
     s.add_argument("--rooms-per-ap", type=int, default=2, metavar="K", help="one access point per K rooms (default 2)")
-    s.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    options.seed(s)
     s.add_argument("--wall-db", type=float, default=10.0, metavar="DB", help="loss per wall crossed (default 10 dB)")
     s.add_argument("--shadowing", type=float, default=4.0, metavar="DB", help="shadowing std. dev. (default 4 dB)")
     s.add_argument("--threshold", type=float, default=-100.0, metavar="DBM", help="detection threshold (default -100 dBm)")
@@ -166,7 +163,7 @@ def add_parser(subparsers, reading_options):
     s.add_argument("--missing", dest="missing_value", type=float, default=100, metavar="VALUE",
                    help="value written for 'not heard' (default 100)")
     s.add_argument("--rooms-output", metavar="ROOMS.gpkg", help="also write the rooms, doors and adjacency layers")
-    reading_options(s)
+    options.reading(s)
     s.set_defaults(run=_simulate)
 
     t = sub.add_parser(
@@ -176,10 +173,10 @@ def add_parser(subparsers, reading_options):
                     "nearest-fingerprint baselines, and save the model trained on all fingerprints.",
         epilog=_FP_HELP + "\n\nexample:\n  indoortopo positioning train rooms.gpkg fp.gpkg -o model.joblib "
                "--classifier rf --report report.html",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        formatter_class=options.RawFormatter)
     t.add_argument("rooms", metavar="ROOMS.gpkg", help="room layer (with its adjacency layer), from 'indoortopo rooms'")
     t.add_argument("fingerprints", metavar="FP", help="survey fingerprints with positions")
-    t.add_argument("-o", "--output", required=True, metavar="MODEL.joblib", help="the trained model")
+    options.output(t, metavar="MODEL.joblib", help="the trained model")
     t.add_argument("--classifier", default="knn", choices=tuple(CLASSIFIERS), help="classifier (default knn)")
     t.add_argument("--scaling", default="positive", choices=SCALINGS, help="RSSI scaling (default positive)")
     t.add_argument("--not-heard", type=float, default=-110.0, metavar="DBM",
@@ -188,7 +185,7 @@ def add_parser(subparsers, reading_options):
     t.add_argument("--folds", type=int, default=5, metavar="K", help="cross-validation folds (default 5)")
     t.add_argument("--clusters", type=int, metavar="N", help="location clusters for --cv cluster")
     t.add_argument("--no-baselines", action="store_true", help="skip the baselines")
-    t.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
+    options.seed(t)
     t.add_argument("--report", metavar="REPORT.html", help="also write the HTML report")
     t.add_argument("--validation", metavar="OUT.gpkg",
                    help="also write the fingerprints with their cross-validated room (and those outside rooms)")
@@ -206,10 +203,10 @@ def add_parser(subparsers, reading_options):
                     "statistics.",
         epilog=_FP_HELP + "\n\nexample:\n  indoortopo positioning predict model.joblib phones.csv "
                "-o pred.gpkg --counts counts.csv",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        formatter_class=options.RawFormatter)
     r.add_argument("model", metavar="MODEL.joblib", help="model from 'indoortopo positioning train'")
     r.add_argument("fingerprints", metavar="FP", help="fingerprints (positions optional)")
-    r.add_argument("-o", "--output", required=True, metavar="PRED.gpkg", help="output .gpkg, .shp or folder")
+    options.output(r, metavar="PRED.gpkg", help="output .gpkg, .shp or folder")
     r.add_argument("--counts", metavar="COUNTS.csv", help="also write the counts per room as CSV")
     _fp_options(r)
     r.set_defaults(run=_predict)

@@ -1,11 +1,9 @@
 """``indoortopo route``: shortest path through a floorplan as GIS layers."""
 
-import argparse
-import math
-
 from ..errors import ArgumentError
+from . import options
 
-__all__ = ["add_parser"]
+__all__ = []
 
 _EPILOG = """\
 coordinates:
@@ -42,34 +40,30 @@ alternative routes:
       --method plateau-height --distinct rooms --max-stretch 1.4 -o alt.gpkg"""
 
 
-def add_parser(subparsers, reading_options):
-    p = subparsers.add_parser(
-        "route", help="shortest path through the plan as a line layer",
-        description="Find the shortest walkable route between two points (optionally through "
-                    "waypoints) and write it as a line layer in the plan's CRS.  The default "
-                    "'height' weighting makes open space cheap (cost w / (h_i + h_j)), so the "
-                    "route keeps to the middle of rooms and doors; 'plain' is the shortest "
-                    "8-connected path.  Optionally the route cut into room, corridor and door "
-                    "segments, and its height profile with bottlenecks.",
-        epilog=_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_arguments(p):
+    options.describe(
+        p, "Find the shortest walkable route between two points (optionally through "
+           "waypoints) and write it as a line layer in the plan's CRS.  The default "
+           "'height' weighting makes open space cheap (cost w / (h_i + h_j)), so the "
+           "route keeps to the middle of rooms and doors; 'plain' is the shortest "
+           "8-connected path.  Optionally the route cut into room, corridor and door "
+           "segments, and its height profile with bottlenecks.", _EPILOG)
     p.add_argument("plan", metavar="PLAN", help="floorplan raster")
-    add_endpoints(p)
+    options.endpoints(p)
     p.add_argument("--weighting", default="height", choices=("height", "plain", "blend"),
                    help="edge weights (default: height)")
     p.add_argument("--blend", type=float, default=0.5, metavar="B",
                    help="share in [0, 1] of the height term for --weighting blend (default 0.5)")
     p.add_argument("--corner-cutting", action="store_true",
                    help="allow diagonal steps past a blocked corner")
-    p.add_argument("--snap-tolerance", type=float, metavar="D",
-                   help="largest distance (map units) a point in a wall is moved (default 5 pixels)")
-    p.add_argument("-o", "--output", required=True, metavar="ROUTE.gpkg",
-                   help="output .gpkg, .shp or folder")
+    options.snap_tolerance(p)
+    options.output(p, metavar="ROUTE.gpkg", help="output .gpkg, .shp or folder")
     p.add_argument("--segments", action="store_true", help="also write the 'segments' layer")
     p.add_argument("--tau", type=int, metavar="N",
                    help="segment by the threshold components of layer N instead of by rooms")
     p.add_argument("--theta", type=int, metavar="N",
                    help="bottleneck threshold in layers (default: 1.25 x the median door clearance of the plan)")
-    add_room_options(p)
+    options.room_options(p)
     p.add_argument("--profile", metavar="PROFILE.png", help="write the height profile plot")
     p.add_argument("--table", metavar="PROFILE.csv", help="write the height profile table")
     g = p.add_argument_group("alternative routes")
@@ -94,104 +88,27 @@ def add_parser(subparsers, reading_options):
                    help="largest shared length / own length with a kept route (default 0.8; 1: no limit)")
     g.add_argument("--min-local-opt", type=float, metavar="L",
                    help="smallest local optimality in (0, 1] (1: strict T-test; default: no filter)")
-    reading_options(p)
+    options.reading(p)
     p.set_defaults(run=run)
-    return p
-
-
-def add_room_options(p):
-    """Add --rooms, --labels and the segmentation options of ``indoortopo rooms`` (see :func:`room_inputs`)."""
-    g = p.add_argument_group(
-        "rooms", "the rooms named in segments, alternatives and guidance: by default the plan is "
-                 "segmented exactly as 'indoortopo rooms' segments it with the same options, so the "
-                 "room ids are those of its rooms layer; or give that earlier result")
-    g.add_argument("--rooms", metavar="ROOMS.gpkg",
-                   help="rooms layer of an earlier 'indoortopo rooms' run on this plan (GeoPackage "
-                        "with layer 'rooms', or a rooms shapefile)")
-    g.add_argument("--labels", metavar="LABELS.tif",
-                   help="room label raster (--labels) of an earlier 'indoortopo rooms' run on this plan")
-    g.add_argument("--room-method", default=None, choices=("merge", "paper"),
-                   help="room method, as 'indoortopo rooms --method' (default merge)")
-    g.add_argument("--openings", action=argparse.BooleanOptionalAction, default=None,
-                   help="as 'indoortopo rooms --openings' (default: on for a plan in metres)")
-    g.add_argument("--furniture", action=argparse.BooleanOptionalAction, default=None,
-                   help="as 'indoortopo rooms --furniture' (default: as --openings)")
-
-
-def room_inputs(args):
-    """``(rooms, room_options)`` for the jobs from the options of :func:`add_room_options`."""
-    from .._room_input import Named
-
-    if args.rooms and args.labels:
-        raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")
-    given = "--rooms" if args.rooms else "--labels" if args.labels else None
-    options = {k: v for k, v in (("method", args.room_method), ("openings", args.openings),
-                                 ("furniture", args.furniture)) if v is not None}
-    if given:
-        if options:
-            flags = [f for f, v in (("--room-method", args.room_method), ("--openings", args.openings),
-                                    ("--furniture", args.furniture)) if v is not None]
-            raise ArgumentError(f"{' '.join(flags)} segment the plan; with {given} the rooms are already "
-                                f"made, leave {' '.join(flags)} out")
-        return Named(args.rooms or args.labels, given), None
-    return None, options or None
-
-
-def add_endpoints(p):
-    """Add --from X Y, --to X Y and repeatable --via X Y (parsed by :func:`endpoints`)."""
-    p.add_argument("--from", dest="start", nargs="*", required=True, metavar="X Y",
-                   help="start point (map coordinates)")
-    p.add_argument("--to", dest="goal", nargs="*", required=True, metavar="X Y",
-                   help="goal point (map coordinates)")
-    p.add_argument("--via", action="append", nargs="*", metavar="X Y",
-                   help="waypoint, visited in the order given (repeat for more)")
-
-
-def endpoints(args):
-    """(start, goal, via) as numbers from the options of :func:`add_endpoints`, or a clear error."""
-    return (_pair(args.start, "--from"), _pair(args.goal, "--to"),
-            [_pair(v, "--via") for v in (args.via or [])])
-
-
-def _number(text, option):
-    try:
-        v = float(text)
-    except ValueError:
-        raise ArgumentError(
-            f"{option}: {text!r} is not a number; give X Y in the plan's map units") from None
-    if not math.isfinite(v):
-        raise ArgumentError(f"{option}: {text!r} is not a finite number")
-    return v
-
-
-def _pair(values, option):
-    if not values:
-        raise ArgumentError(f"{option} needs two numbers X Y (map coordinates), got none")
-    if len(values) != 2:
-        raise ArgumentError(
-            f"{option} needs exactly two numbers X Y, got {len(values)}: {' '.join(values)}"
-            + ("; repeat --via for each waypoint" if option == "--via" else ""))
-    return (_number(values[0], option), _number(values[1], option))
 
 
 def run(args, progress):
     from .. import io
     from ..routing import _profile_png_bytes, profile_csv, route_job
 
-    start, goal, via = endpoints(args)
+    start, goal, via = options.points(args)
     if args.alternatives is not None:
         return _run_alternatives(args, progress, start, goal, via)
     if args.tau is not None and not args.segments:
         raise ArgumentError("--tau chooses how --segments are cut; give --segments too")
-    rooms, room_options = room_inputs(args)
+    rooms, room_options = options.rooms(args)
     io.check_output_path(args.output, "vector")
     if args.profile:
         io.check_output_path(args.profile, "png")
     if args.table:
         io.check_output_path(args.table, "text")
     progress(0.0, f"reading {args.plan}")
-    from . import _read
-    plan = _read(args)
+    plan = options.read_plan(args)
     want_profile = bool(args.profile or args.table)
     result = route_job(plan, start, goal, via=via, weighting=args.weighting, blend=args.blend,
                        corner_cutting=args.corner_cutting, snap_tolerance=args.snap_tolerance,
@@ -244,11 +161,10 @@ def _run_alternatives(args, progress, start, goal, via):
     options["min_local_opt"] = args.min_local_opt
     options["min_obstacle"] = args.min_obstacle
     options["band"] = args.penalty_band
-    rooms, room_options = room_inputs(args)
+    rooms, room_options = options.rooms(args)
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.plan}")
-    from . import _read
-    plan = _read(args)
+    plan = options.read_plan(args)
     result = alternatives_job(plan, start, goal, k=args.alternatives, weighting=args.weighting,
                               blend=args.blend, corner_cutting=args.corner_cutting,
                               snap_tolerance=args.snap_tolerance, rooms=rooms,
