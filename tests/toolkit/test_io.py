@@ -540,7 +540,7 @@ def test_unreadable_file(tmp_path):
 
 def test_no_free_pixel(tmp_path):
     path = write_test_raster(tmp_path / "dark.tif", np.full((3, 3), 100, np.uint8))
-    with pytest.raises(FloorplanError, match="no free pixel with free_threshold=250; check the threshold or invert=True"):
+    with pytest.raises(FloorplanError, match="no free pixel with free_threshold=250; check the threshold or try invert=True"):
         read_floorplan(path)
 
 

@@ -622,6 +622,8 @@ def read_floorplan_any_crs(path, *, band, free_threshold, invert, pixel_size, un
                 raise ArgumentError(Message(
                     Arg(option), f" does not apply to the ROS map YAML {p}: its resolution, "
                     "negate and free_thresh decide; remove the option"))
+        _no_unknown_grey(unknown, f"the ROS map YAML {p}: its occupied_thresh and free_thresh decide "
+                                  "which pixels are unknown")
         plan = _read_ros_yaml(p, invert)
         return plan if unknown is not None else replace(plan, unknown=None)
     if suffix == ".map" and _looks_like_movingai(p):
@@ -629,12 +631,20 @@ def read_floorplan_any_crs(path, *, band, free_threshold, invert, pixel_size, un
             if value is not None:
                 raise ArgumentError(Message(
                     Arg(option), f" does not apply to the Moving AI map {p}; remove the option"))
+        _no_unknown_grey(unknown, f"the Moving AI map {p}: its cells are free or blocked, none unknown")
         return _read_movingai(p, invert, pixel_size)
     plan = _read_raster(p, band, free_threshold, invert, pixel_size, unknown)
     problem = None if geographic_ok else geographic_problem(plan, f"floorplan {p}")
     if problem:
         raise FloorplanError(problem)
     return plan
+
+
+def _no_unknown_grey(unknown, what):
+    """Refuse unknown grey values for a plan whose format has no grey (ROS YAML, Moving AI)."""
+    if unknown not in ("auto", None):
+        raise ArgumentError(Message(
+            Arg("unknown", "/".join(map(str, unknown))), f" does not apply to {what}; remove the option"))
 
 
 def plan_shape(path):
