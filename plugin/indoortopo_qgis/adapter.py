@@ -40,7 +40,7 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QVariant
 
 from indoortopo import io as tio
-from indoortopo.errors import CancelledError, IndoorTopoError
+from indoortopo.errors import CancelledError, IndoorTopoError, render
 
 __all__ = [
     "floorplan_from_layer",
@@ -54,6 +54,7 @@ __all__ = [
     "waypoints_from_source",
     "progress_callback",
     "toolkit_errors",
+    "parameter_spelling",
     "check_outputs",
 ]
 
@@ -61,35 +62,47 @@ __all__ = [
 # ---------------------------------------------------------------- errors, progress
 
 
-#: Toolkit option names in messages -> the algorithm parameters that set them.
-_OPTION_PARAMETERS = (
-    ("free_threshold=", "Free threshold (FREE_THRESHOLD)"),
-    ("band=", "Band (BAND)"),
-    ("pixel_size=", "Pixel size (PIXEL_SIZE)"),
-    ("invert=", "Invert (INVERT)"),
-)
+def parameter_spelling(alg):
+    """``spell(arg)`` for :func:`indoortopo.errors.render`: a toolkit argument as the label the user sees.
 
+    The parameter is found in ``alg``'s own parameter definitions: the one
+    named like the argument in capitals (``free_threshold`` ->
+    ``FREE_THRESHOLD``), or ``alg.ARGUMENT_PARAMETERS[name]`` where the
+    algorithm calls it otherwise.  It is spelled by its label in quotes
+    (``"Invert (dark = walkable)" checked``, ``"Snap tolerance (...)" = 0.25``);
+    an argument the algorithm has no parameter for gets None (the message keeps
+    the Python name).
+    """
+    aliases = getattr(alg, "ARGUMENT_PARAMETERS", {}) if alg is not None else {}
+    definitions = {d.name(): d for d in alg.parameterDefinitions()} if alg is not None else {}
 
-def _with_parameter_hint(message):
-    hints = [param for option, param in _OPTION_PARAMETERS if option in message]
-    if hints:
-        message += f" [in this algorithm: {', '.join(hints)}]"
-    return message
+    def spell(arg):
+        d = definitions.get(aliases.get(arg.name, arg.name.upper()))
+        if d is None:
+            return None
+        label = f'"{d.description()}"'
+        if not arg.has_value:
+            return label
+        if d.type() == "boolean":
+            return f"{label} {'checked' if arg.value else 'unchecked'}"
+        return f"{label} = {arg.value_text()}"
+
+    return spell
 
 
 @contextlib.contextmanager
-def toolkit_errors():
+def toolkit_errors(alg=None):
     """Turn toolkit errors (and MemoryError) into QgsProcessingException with their message.
 
-    Toolkit option names in the message (``free_threshold=``...) get a hint
-    naming the matching algorithm parameter.
+    The arguments a toolkit message names (``free_threshold=``, ``invert=True``)
+    are spelled as the parameters of ``alg`` (see :func:`parameter_spelling`).
     """
     try:
         yield
     except CancelledError as exc:
         raise QgsProcessingException(f"Cancelled by the user ({exc})") from exc
     except IndoorTopoError as exc:
-        raise QgsProcessingException(_with_parameter_hint(str(exc))) from exc
+        raise QgsProcessingException(render(exc, parameter_spelling(alg))) from exc
     except MemoryError as exc:
         raise QgsProcessingException(
             f"Out of memory ({exc or 'MemoryError'}); try a smaller or coarser raster"

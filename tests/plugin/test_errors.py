@@ -42,7 +42,8 @@ def test_float_dem_is_refused(plugin, tmp_path):
     tio.write_raster(dem, (100 + rng.random((40, 50)) * 30).astype(np.float32),
                      transform=_transform(), crs=CRS)
     msg = _run_error("indoortopo:rooms", {"INPUT": str(dem), **SINKS})
-    assert "floating-point raster" in msg and "Free threshold (FREE_THRESHOLD)" in msg
+    assert "floating-point raster" in msg and 'pass "Free threshold (grey >= it is walkable)"' in msg
+    assert "free_threshold" not in msg
 
 
 def test_float_dem_with_threshold_runs(plugin, tmp_path):
@@ -59,7 +60,7 @@ def test_ambiguous_band_count_needs_band(plugin, tmp_path, office):
     band = office.free.astype(np.uint8) * 255
     tio.write_raster(five, np.stack([band] * 5), transform=_transform(), crs=CRS)
     msg = _run_error("indoortopo:rooms", {"INPUT": str(five), **SINKS})
-    assert "5 bands" in msg and "Band (BAND)" in msg
+    assert "5 bands" in msg and 'pass "Band (default: automatic)"' in msg and "band=" not in msg
     res = processing.run("indoortopo:components", {"INPUT": str(five), "BAND": 3, "TAU": 0,
                                                    "OUTPUT": "TEMPORARY_OUTPUT"})
     assert res["COUNT"] >= 1
@@ -74,7 +75,8 @@ def test_invert_of_white_plan_has_no_walls(plugin, two_rooms_tif):
 
 def test_pixel_size_conflicts_with_georeferencing(plugin, two_rooms_tif):
     msg = _run_error("indoortopo:rooms", {"INPUT": str(two_rooms_tif), "PIXEL_SIZE": 0.5, **SINKS})
-    assert "pixel_size" in msg and "conflicts" in msg
+    assert '"Pixel size in map units (no georeference)" = 0.5 conflicts' in msg
+    assert 'remove "Pixel size in map units (no georeference)"' in msg and "pixel_size" not in msg
 
 
 def test_pixel_size_for_ungeoreferenced_raster(plugin, tmp_path):
@@ -205,3 +207,34 @@ def test_an_output_that_is_an_input_is_refused_before_running(plugin, tmp_path, 
     msg = _run_error("indoortopo:pyramid", {"INPUT": str(plan), "HEIGHT": str(out), "DEGREE": str(out)})
     assert "name the same file" in msg and "(HEIGHT)" in msg and "(DEGREE)" in msg
     assert not out.exists()
+
+
+def test_toolkit_errors_name_the_parameter_label(plugin, two_rooms_tif, tmp_path):
+    """The arguments a toolkit error names (free_threshold=, invert=True) are the labels the user sees."""
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(two_rooms_tif), "FREE_THRESHOLD": 300.0, **SINKS})
+    assert 'no free pixel with "Free threshold (grey >= it is walkable)" = 300' in msg
+    assert 'try "Invert (dark = walkable)" checked' in msg
+    assert "free_threshold" not in msg and "invert=" not in msg
+    white = tmp_path / "white.tif"
+    tio.write_raster(white, np.full((20, 30), 255, np.uint8), transform=_transform(), crs=CRS)
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(white), "INVERT": True, **SINKS})
+    assert 'try "Invert (dark = walkable)" unchecked' in msg and "invert=" not in msg
+    msg = _run_error("indoortopo:rooms", {"INPUT": str(white), **SINKS})
+    assert 'every pixel is free with "Free threshold (grey >= it is walkable)" = 250' in msg
+    assert 'raise "Free threshold (grey >= it is walkable)"' in msg and "free_threshold" not in msg
+
+
+def test_snap_tolerance_error_names_the_parameter(plugin, two_rooms_tif):
+    from conftest import ORIGIN
+
+    plan = tio.read_floorplan(two_rooms_tif)
+    rows, cols = np.nonzero(plan.free)
+    inside = (ORIGIN[0] + (cols[0] + 0.5) * 0.1, ORIGIN[1] - (rows[0] + 0.5) * 0.1)
+    corner = (ORIGIN[0] + 0.01, ORIGIN[1] - 0.01)  # in the outer wall, farther than 0.05 from free space
+    assert not plan.free[0, 0]
+    msg = _run_error("indoortopo:route", {
+        "INPUT": str(two_rooms_tif), "START": f"{corner[0]},{corner[1]} [{CRS}]",
+        "GOAL": f"{inside[0]},{inside[1]} [{CRS}]", "SNAP_TOLERANCE": 0.05,
+        "ROUTE": "TEMPORARY_OUTPUT", "SEGMENTS": "TEMPORARY_OUTPUT", "PROFILE": "TEMPORARY_OUTPUT"})
+    assert 'more than "Snap tolerance (map units; default 5 px)" = 0.05' in msg
+    assert 'raise "Snap tolerance (map units; default 5 px)"' in msg and "snap_tolerance" not in msg

@@ -56,7 +56,7 @@ class AutocorrelationAlgorithm(StatsAlgorithm):
         elif inputs["method"] == "knn":
             weights["k"] = inputs["k"]
         layers = inputs["layers"]
-        with adapter.toolkit_errors(), warnings.catch_warnings(record=True) as caught:
+        with adapter.toolkit_errors(self), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             feedback.setProgressText("values per room")
             values = stats.room_values(layers, inputs["events"], field=inputs["field"],

@@ -35,6 +35,10 @@ class IndoorTopoBase(QgsProcessingAlgorithm):
     NAME = ""
     DISPLAY_NAME = ""
     HELP = ""
+    #: Toolkit arguments whose parameter is not named like them in capitals: {argument: parameter
+    #: name}.  Toolkit errors name arguments (``free_threshold=``); adapter.toolkit_errors(self)
+    #: shows them as the label of this parameter (see adapter.parameter_spelling).
+    ARGUMENT_PARAMETERS = {}
 
     def name(self):
         return self.NAME
@@ -162,7 +166,7 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
         if self._optional(parameters, self.PIXEL_SIZE) is not None:
             pixel_size = self.parameterAsDouble(parameters, self.PIXEL_SIZE, context)
         invert = self.parameterAsBoolean(parameters, self.INVERT, context)
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             plan = adapter.floorplan_from_layer(layer, band=band, free_threshold=threshold,
                                                 invert=invert, pixel_size=pixel_size)
             if self._optional(parameters, self.CRS) is not None:
@@ -189,11 +193,11 @@ class IndoorTopoAlgorithm(IndoorTopoBase):
                           f"{os.path.dirname(indoortopo.__file__)}")
         plan = self.readPlan(parameters, context, feedback)
         progress = adapter.progress_callback(feedback, 0.0, self.JOB_SHARE)
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             result = self.runJob(plan, parameters, context, progress)
         if feedback.isCanceled():
             raise QgsProcessingException("Cancelled by the user")
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             outputs = self.writeOutputs(result, parameters, context, feedback)
         feedback.setProgress(100.0)
         return outputs

@@ -84,7 +84,7 @@ class BuildingAlgorithm(IndoorTopoBase):
         path = self.parameterAsFile(parameters, self.BUILDING, context) \
             if self._optional(parameters, self.BUILDING) is not None else ""
         if path:
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 b = tb.load_building(path)
             self._crs_layer = None
             return b
@@ -104,7 +104,7 @@ class BuildingAlgorithm(IndoorTopoBase):
                     "given; give one id per raster, in the same order")
             ids = given
         floors = []
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             for level, (fid, layer) in enumerate(zip(ids, layers)):
                 plan = adapter.floorplan_from_layer(layer)
                 floors.append(tb.Floor(fid, level, level * storey, plan))
@@ -116,9 +116,9 @@ class BuildingAlgorithm(IndoorTopoBase):
             frame = adapter.vector_layer_to_gdf(source, crs=layers[0].crs(),
                                                 transform_context=context.transformContext(),
                                                 feedback=feedback, what="CONNECTORS")
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 connectors = tb.connectors_from_frame(frame, where="CONNECTORS")
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             b = tb.Building(floors, connectors, name="building")
         self._crs_layer = layers[0]
         return b
@@ -146,17 +146,17 @@ class BuildingAlgorithm(IndoorTopoBase):
 
         feedback.pushInfo(f"indoortopo {indoortopo.__version__} from "
                           f"{os.path.dirname(indoortopo.__file__)}")
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             self.checkInputs(parameters, context)
         b = self.readBuilding(parameters, context, feedback)
         feedback.pushInfo(repr(b))
         self.reportProblems(b, feedback)
         progress = adapter.progress_callback(feedback, 0.0, 85.0)
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             result = self.runJob(b, parameters, context, progress)
         if feedback.isCanceled():
             raise QgsProcessingException("Cancelled by the user")
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             outputs = self.writeOutputs(b, result, parameters, context, feedback)
         feedback.setProgress(100.0)
         return outputs
@@ -594,7 +594,7 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
                           f"{os.path.dirname(indoortopo.__file__)}")
         report_path = self.parameterAsFileOutput(parameters, self.REPORT, context) or None
         if report_path:
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 report.check_report_path(report_path)
         field = (self.parameterAsString(parameters, self.FIELD, context).strip()
                  if self._optional(parameters, self.FIELD) is not None else "") or None
@@ -619,13 +619,13 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
         spec = {"doors": "doors",
                 "walls": f"walls:{self.parameterAsDouble(parameters, self.DISTANCE, context)!r}",
                 "knn": f"knn:{self.parameterAsInt(parameters, self.K, context)}"}[method]
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             brooms = building_rooms(
                 b, method=self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)],
                 progress=adapter.progress_callback(feedback, 0.0, 50.0))
         if feedback.isCanceled():
             raise QgsProcessingException("Cancelled by the user")
-        with adapter.toolkit_errors(), warnings.catch_warnings(record=True) as caught:
+        with adapter.toolkit_errors(self), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = building_hotspots(
                 brooms, events, field=field, floor_field=floor_field,
@@ -646,11 +646,11 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
         feedback.setProgress(90.0)
         if report_path:
             feedback.setProgressText("writing the HTML report")
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 outputs[self.REPORT] = str(report.write_building_report(result, report_path,
                                                                         brooms=brooms))
         outputs.update(StatsAlgorithm.globalOutputs(result.global_stats))
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             pairs = report.neighbour_pairs(result)
         outputs[self.VERTICAL_PAIRS] = int(pairs["vertical"].sum())
         key = dict(zip(result.layer["room_id"].tolist(), result.layer["room_key"].tolist()))

@@ -102,7 +102,7 @@ class EvaluateAlgorithm(IndoorTopoBase):
             raise QgsProcessingException(self.invalidRasterError(parameters, self.GROUND_TRUTH))
         fmt = self.FORMATS[self.parameterAsEnum(parameters, self.GT_FORMAT, context)]
         min_size = self.parameterAsInt(parameters, self.MIN_SIZE, context)
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             predicted = ev.read_truth(_layer_file(pred_layer, "PREDICTED"), fmt="labels")
             feedback.setProgress(20)
             truth = ev.read_truth(_layer_file(gt_layer, "GROUND_TRUTH"), fmt=fmt)

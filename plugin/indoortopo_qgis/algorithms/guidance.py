@@ -87,7 +87,7 @@ class GuidanceAlgorithm(RouteInputs):
         path = self.parameterAsFileOutput(parameters, self.MAP, context)
         if path:
             feedback.setProgressText("drawing the schematic map")
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 write_map(path, result.router, result.route, result.guidance)
             outputs[self.MAP] = path
         g = result.guidance

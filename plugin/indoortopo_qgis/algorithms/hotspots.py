@@ -385,14 +385,14 @@ class HotspotsAlgorithm(StatsAlgorithm):
             grid = self.parameterAsDouble(parameters, self.GRID, context)
         report_path = self.parameterAsFileOutput(parameters, self.REPORT, context) or None
         if report_path:
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 report.check_report_path(report_path)
         inputs = self.readInputs(stats, parameters, context, feedback)
         if grid is not None and inputs["events"] is None:
             raise QgsProcessingException("GRID counts events on a regular grid: it needs EVENTS, "
                                          "not FIELD")
         feedback.setProgress(10.0)
-        with adapter.toolkit_errors(), warnings.catch_warnings(record=True) as caught:
+        with adapter.toolkit_errors(self), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = stats.hotspots(
                 inputs["layers"], inputs["events"], field=inputs["field"],
@@ -422,7 +422,7 @@ class HotspotsAlgorithm(StatsAlgorithm):
         feedback.setProgress(85.0)
         if report_path:
             feedback.setProgressText("writing the HTML report")
-            with adapter.toolkit_errors():
+            with adapter.toolkit_errors(self):
                 outputs[self.REPORT] = str(report.write_report(result, report_path))
         outputs.update(self.globalOutputs(result.global_stats))
         outputs[self.HOT] = ", ".join(map(str, result.gi.hot()))

@@ -208,7 +208,7 @@ class TrainRoomClassifierAlgorithm(IndoorTopoBase):
             if parameters.get(self.REPORT) else None
         classifier = self.CLASSIFIERS[self.parameterAsEnum(parameters, self.CLASSIFIER, context)]
         cv = self.CV_GROUPS[self.parameterAsEnum(parameters, self.CV, context)]
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             from indoortopo import io as tio
             tio.check_output_path(model_path, "model")
             if report_path:
@@ -293,7 +293,7 @@ class PredictRoomsAlgorithm(TrainRoomClassifierAlgorithm):
         if fp_layer is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.FINGERPRINTS))
         path = self.parameterAsFile(parameters, self.MODEL, context)
-        with adapter.toolkit_errors():
+        with adapter.toolkit_errors(self):
             model = pos.load_model(path)
             feedback.pushInfo(repr(model))
             fp = _fingerprints(pos, fp_layer, self.parameterAsString(parameters, self.AP_PREFIX, context),
