@@ -27,8 +27,8 @@ KNOWN_CYCLES = {
 }
 
 #: Modules whose function-level imports are not checked for a reason yet: being edited in other
-#: steps of issue 21 (the CLI layer, batch, io, jobs, the kernels and their registry).
-UNCHECKED = ("indoortopo.cli", "indoortopo.jobs", "indoortopo.batch", "indoortopo.io",
+#: steps of issue 21 (batch, io, jobs, the kernels and their registry).
+UNCHECKED = ("indoortopo.jobs", "indoortopo.batch", "indoortopo.io",
              "indoortopo._kernels", "indoortopo._scans", "indoortopo._compile")
 
 

@@ -99,7 +99,7 @@ def main(argv=None):
         if args.command == "batch":  # resumable plan by plan: it commits each plan itself
             args.run(args, progress)
         else:
-            from ..io import output_set
+            from ..io import output_set  # lazy: start-up: io loads numpy when a command runs
             with output_set():  # every output of the command is replaced together, at the end
                 args.run(args, progress)
     except IndoorTopoError as exc:

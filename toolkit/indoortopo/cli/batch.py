@@ -112,7 +112,7 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from .. import batch
+    from .. import batch  # lazy: start-up: the command's work, not its parser
 
     if getattr(args, "unknown", "auto") != "auto":
         raise ArgumentError("--unknown does not apply to batch: each plan's unknown grey is detected "

@@ -1,6 +1,6 @@
 """``indoortopo building validate|rooms|route``: multi-floor buildings."""
 
-from ..errors import ArgumentError
+from ..errors import ArgumentError, FormatError
 from . import options
 
 __all__ = []
@@ -147,14 +147,13 @@ def _missing(args, progress):
 
 
 def run_validate(args, progress):
-    from ..building import validate_building
+    from ..building import validate_building  # lazy: start-up: the command's work, not its parser
     problems = validate_building(args.building)
     for pr in problems:
         print(str(pr))
     errors = [p for p in problems if p.severity == "error"]
     warnings = [p for p in problems if p.severity == "warning"]
     if errors:
-        from ..errors import FormatError
         raise FormatError(f"{args.building}: {len(errors)} error(s), "
                           f"{len(warnings)} warning(s); see above")
     print(f"{args.building}: ok ({len(warnings)} warning(s))")
@@ -162,10 +161,10 @@ def run_validate(args, progress):
 
 
 def run_rooms(args, progress):
-    from .. import io
-    from ..building import building_rooms, load_building
-    from ..rooms import METHODS
-    from .._validate import choice
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..building import building_rooms, load_building  # lazy: start-up: the command's work, not its parser
+    from ..rooms import METHODS  # lazy: start-up: the command's work, not its parser
+    from .._validate import choice  # lazy: start-up: the command's work, not its parser
     choice(args.method, tuple(METHODS), "--method")
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.building}")
@@ -177,8 +176,8 @@ def run_rooms(args, progress):
 
 
 def run_route(args, progress):
-    from .. import io
-    from ..building import BuildingRouter, connector_layer, load_building, route_legs_layer
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..building import BuildingRouter, connector_layer, load_building, route_legs_layer  # lazy: start-up: the command's work, not its parser
     start, goal, via = options.points(args, floor=True)
     if args.alternatives is not None:
         return _run_alternatives(args, progress, start, goal, via)
@@ -198,7 +197,7 @@ def run_route(args, progress):
     written = io.write_layers(args.output, {"routes": route_legs_layer(route, b),
                                             "connectors": connector_layer(b)})
     if args.text:
-        from ..building import guide_building
+        from ..building import guide_building  # lazy: start-up: the command's work, not its parser
         g = guide_building(route, max_instructions=args.max_instructions, router=router)
         written.append(io.write_text(args.text, g.text))
         print(g.text, end="")
@@ -213,10 +212,10 @@ def run_route(args, progress):
 
 
 def _run_alternatives(args, progress, start, goal, via):
-    from .. import io
-    from .._validate import Progress
-    from ..alternatives import parse_distinct
-    from ..building import BuildingRouter, building_alternatives_layer, connector_layer, load_building
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from .._validate import Progress  # lazy: start-up: the command's work, not its parser
+    from ..alternatives import parse_distinct  # lazy: start-up: the command's work, not its parser
+    from ..building import BuildingRouter, building_alternatives_layer, connector_layer, load_building  # lazy: start-up: the command's work, not its parser
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}; "
                             "3 suits most people")
@@ -257,9 +256,9 @@ def _run_alternatives(args, progress, start, goal, via):
 
 
 def run_hotspots(args, progress):
-    from .. import io, report, stats
-    from .._validate import Progress
-    from ..building import building_hotspots, building_rooms, floor_summary, load_building
+    from .. import io, report, stats  # lazy: start-up: the command's work, not its parser
+    from .._validate import Progress  # lazy: start-up: the command's work, not its parser
+    from ..building import building_hotspots, building_rooms, floor_summary, load_building  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "vector")
     if args.report:
         report.check_report_path(args.report)

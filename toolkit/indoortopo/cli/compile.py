@@ -22,7 +22,7 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from .. import _compile
+    from .. import _compile  # lazy: start-up: the command's work, not its parser
     if args.processes is not None and args.processes < 1:
         raise ArgumentError(f"--processes must be at least 1, got {args.processes}")
     todo = _compile.cold()

@@ -17,7 +17,7 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from ..synthetic import sample_path
+    from ..synthetic import sample_path  # lazy: start-up: the command's work, not its parser
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
     ns = argparse.Namespace(

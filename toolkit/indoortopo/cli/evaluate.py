@@ -31,8 +31,8 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from .. import io
-    from ..evaluate import evaluate, read_truth
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..evaluate import evaluate, read_truth  # lazy: start-up: the command's work, not its parser
     if args.output:
         io.check_output_path(args.output, "json")
     progress(0.0, f"reading {args.predicted} and {args.truth}")

@@ -83,7 +83,7 @@ def outputs_and_inputs(args, leaf):
 
 def check(args, parser):
     """Before any work: refuse outputs that are inputs or one another; repair interrupted runs."""
-    from .. import io
+    from .. import io  # lazy: start-up: io loads numpy when a command runs
 
     outputs, inputs = outputs_and_inputs(args, leaf_parser(parser, args))
     for name, path in inputs:

@@ -81,7 +81,7 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from .. import io, report, stats
+    from .. import io, report, stats  # lazy: start-up: the command's work, not its parser
 
     if args.grid is not None and args.events is None:
         raise ArgumentError("--grid counts events: it needs --events, not --field")

@@ -148,19 +148,19 @@ def unknown_value(value):
 
 def read_plan(args):
     """The floorplan ``args.plan`` read with the options of :func:`reading`."""
-    from ..io import read_floorplan
+    from ..io import read_floorplan  # lazy: start-up: read when the option is used, not to parse
     plan = read_floorplan(args.plan, band=args.band, free_threshold=args.free_threshold,
                           invert=args.invert, pixel_size=args.pixel_size,
                           unknown=unknown_value(getattr(args, "unknown", "auto")))
     if getattr(args, "crs", None):
-        from ..io import with_crs
+        from ..io import with_crs  # lazy: start-up: read when the option is used, not to parse
         plan = with_crs(plan, args.crs, option="--crs")
     return plan
 
 
 def raster_crs(plan):
     """The CRS of the rasters written beside the layers: the plan's, or the same local frame."""
-    from ..vector import local_crs
+    from ..vector import local_crs  # lazy: start-up: read when the option is used, not to parse
     return local_crs(plan.crs, plan.transform)
 
 
@@ -239,7 +239,7 @@ def room_options(p):
 
 def rooms(args):
     """``(rooms, room_options)`` for the jobs from the options of :func:`room_options`."""
-    from .._room_input import Named
+    from .._room_input import Named  # lazy: start-up: read when the option is used, not to parse
 
     if args.rooms and args.labels:
         raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")

@@ -33,7 +33,7 @@ def _fp_options(p, positions=True):
 
 
 def _read_fp(args):
-    from ..positioning import read_fingerprints
+    from ..positioning import read_fingerprints  # lazy: start-up: the command's work, not its parser
     return read_fingerprints(
         args.fingerprints, layer=args.fp_layer, format=args.format, ap_prefix=args.ap_prefix,
         missing=args.missing if args.missing else 100, track_field=args.track_field,
@@ -42,9 +42,9 @@ def _read_fp(args):
 
 
 def _simulate(args, progress):
-    from .. import io
-    from ..jobs import rooms_job
-    from ..positioning.simulate import simulate_survey
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..jobs import rooms_job  # lazy: start-up: the command's work, not its parser
+    from ..positioning.simulate import simulate_survey  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "vector")
     if args.rooms_output:
         io.check_output_path(args.rooms_output, "vector")
@@ -66,9 +66,9 @@ def _simulate(args, progress):
 
 
 def _train(args, progress):
-    from .. import io
-    from ..positioning import OutsideRoomsWarning, label_fingerprints, read_rooms, train_room_classifier
-    from ..positioning.report import write_report
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..positioning import OutsideRoomsWarning, label_fingerprints, read_rooms, train_room_classifier  # lazy: start-up: the command's work, not its parser
+    from ..positioning.report import write_report  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "model")
     if args.report:
         io.check_output_path(args.report, "html")
@@ -104,8 +104,8 @@ def _train(args, progress):
 
 
 def _predict(args, progress):
-    from .. import io
-    from ..positioning import load_model
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..positioning import load_model  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "vector")
     if args.counts:
         io.check_output_path(args.counts, "text")
@@ -123,7 +123,7 @@ def _predict(args, progress):
 
 
 def add_arguments(p):
-    from .._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
+    from .._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS  # lazy: start-up: the command's work, not its parser
     options.describe(
         p, "Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "
            "a room classifier on fingerprints labelled by a room layer (with grouped "

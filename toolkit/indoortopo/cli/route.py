@@ -93,8 +93,8 @@ def add_arguments(p):
 
 
 def run(args, progress):
-    from .. import io
-    from ..routing import _profile_png_bytes, profile_csv, route_job
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..routing import _profile_png_bytes, profile_csv, route_job  # lazy: start-up: the command's work, not its parser
 
     start, goal, via = options.points(args)
     if args.alternatives is not None:
@@ -136,8 +136,8 @@ def run(args, progress):
 
 
 def _run_alternatives(args, progress, start, goal, via):
-    from .. import io
-    from ..alternatives import alternatives_job, parse_distinct
+    from .. import io  # lazy: start-up: the command's work, not its parser
+    from ..alternatives import alternatives_job, parse_distinct  # lazy: start-up: the command's work, not its parser
 
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}")
