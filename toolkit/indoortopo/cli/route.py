@@ -147,20 +147,20 @@ def _run_alternatives(args, progress, start, goal, via):
             raise ArgumentError(f"{flag} is not available with --alternatives; run the single "
                                 "route without --alternatives for it")
     name, value = parse_distinct(args.distinct)
-    options = dict(method=args.method, distinct=name)
+    alt = dict(method=args.method, distinct=name)
     if name == "jaccard":
-        options["jaccard"] = value
+        alt["jaccard"] = value
     elif value is not None:
-        options["tau"] = value
+        alt["tau"] = value
     if args.tau is not None:
         if value is not None and name != "jaccard" and value != args.tau:
             raise ArgumentError(f"--tau {args.tau} contradicts --distinct {args.distinct}; give one")
-        options["tau"] = args.tau
-    options["max_stretch"] = None if args.max_stretch == 0 else args.max_stretch
-    options["max_sharing"] = None if args.max_sharing == 1 else args.max_sharing
-    options["min_local_opt"] = args.min_local_opt
-    options["min_obstacle"] = args.min_obstacle
-    options["band"] = args.penalty_band
+        alt["tau"] = args.tau
+    alt["max_stretch"] = None if args.max_stretch == 0 else args.max_stretch
+    alt["max_sharing"] = None if args.max_sharing == 1 else args.max_sharing
+    alt["min_local_opt"] = args.min_local_opt
+    alt["min_obstacle"] = args.min_obstacle
+    alt["band"] = args.penalty_band
     rooms, room_options = options.rooms(args)
     io.check_output_path(args.output, "vector")
     progress(0.0, f"reading {args.plan}")
@@ -168,7 +168,7 @@ def _run_alternatives(args, progress, start, goal, via):
     result = alternatives_job(plan, start, goal, k=args.alternatives, weighting=args.weighting,
                               blend=args.blend, corner_cutting=args.corner_cutting,
                               snap_tolerance=args.snap_tolerance, rooms=rooms,
-                              room_options=room_options, progress=progress, **options)
+                              room_options=room_options, progress=progress, **alt)
     written = io.write_layers(args.output, result.layers)
     alts = result.alternatives
     parts = [f"#{a.rank} {a.length:.6g} (stretch {a.stretch:.3f}, length x{a.len_ratio:.3f}, "
