@@ -94,7 +94,7 @@ def add_arguments(p):
 
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..routing import _profile_png_bytes, profile_csv, route_job  # lazy: start-up: the command's work, not its parser
+    from ..routing import profile_csv, route_job, write_profile_png  # lazy: start-up: the command's work, not its parser
 
     start, goal, via = options.points(args)
     if args.alternatives is not None:
@@ -114,15 +114,13 @@ def run(args, progress):
                        corner_cutting=args.corner_cutting, snap_tolerance=args.snap_tolerance,
                        segments=args.segments, profile=want_profile, theta=args.theta,
                        tau=args.tau, rooms=rooms, room_options=room_options, progress=progress)
-    # everything is computed (and the plot rendered) before the first file is written
-    png = _profile_png_bytes(result.profile) if args.profile else None
-    csv = profile_csv(result.profile, result.route, transform=plan.transform) if args.table else None
+    # the outputs are written into one output set (cli.main): if the plot fails, nothing is replaced
     written = io.write_layers(args.output, result.layers)
-    if png is not None:
-        io.write_bytes_atomic(args.profile, png, kind="png")
-        written.append(args.profile)
-    if csv is not None:
-        written.append(io.write_text(args.table, csv))
+    if args.profile:
+        written.append(write_profile_png(args.profile, result.profile))
+    if args.table:
+        written.append(io.write_text(args.table, profile_csv(result.profile, result.route,
+                                                             transform=plan.transform)))
     route = result.route
     msg = f"route {route.length:.6g} map units, {route.pixels.shape[0]} pixels, cost {route.cost:.6g}"
     if result.segments is not None:
