@@ -131,7 +131,7 @@ def test_graph_reads_function_level_and_relative_imports():
     assert {"indoortopo.routing", "indoortopo._alternatives_kernels", "indoortopo.io"} <= top
     inner = {t for t, _, inner, _ in graph["indoortopo.building"] if inner}
     assert "indoortopo.stats" in inner  # building_hotspots loads stats on use
-    assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning"]}
+    assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.classifier"]}
 
 
 def test_no_import_cycles():

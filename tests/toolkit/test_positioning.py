@@ -317,6 +317,41 @@ def test_model_round_trip_records_provenance(strong, strong_result, tmp_path):
         P.load_model(tmp_path / "junk.joblib")
 
 
+#: Classes of indoortopo a saved model pickles, by the path pickle stores: models saved by earlier
+#: versions name them so, so these paths must keep resolving (move a class: keep its old path).
+PICKLED_PATHS = {("indoortopo.positioning._features", "RSSIFeatures")}
+
+
+def test_saved_model_pickles_only_stable_class_paths(strong_result, tmp_path):
+    import importlib
+    import pickle
+
+    import joblib
+
+    payload = joblib.load(strong_result.model.save(tmp_path / "model.joblib"))
+    found = set()
+
+    class Recorder(pickle.Unpickler):
+        def find_class(self, module, name):
+            if module.split(".")[0] == "indoortopo":
+                found.add((module, name))
+            return super().find_class(module, name)
+
+    Recorder(__import__("io").BytesIO(pickle.dumps(payload))).load()
+    assert found == PICKLED_PATHS
+    for module, name in PICKLED_PATHS:
+        assert isinstance(getattr(importlib.import_module(module), name), type)
+
+
+def test_importing_positioning_does_not_load_scikit_learn():
+    import subprocess
+    import sys
+    code = ("import sys, indoortopo.positioning as P; print(P.CV_GROUPS, 'sklearn' in sys.modules); "
+            "P.RoomModel; print('sklearn' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["('track',", "'cluster',", "'none')", "False", "True"]
+
+
 def test_different_access_point_set_is_refused(strong, strong_result):
     m, fp = strong_result.model, strong.fingerprints
     frame = fp.frame()

@@ -124,7 +124,7 @@ def _predict(args, progress):
 
 
 def add_parser(subparsers, reading_options):
-    from ._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
+    from .positioning import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS
     p = subparsers.add_parser(
         "positioning", help="room-level Wi-Fi positioning: simulate, train, predict",
         description="Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "

@@ -11,7 +11,7 @@ from ..errors import ArgumentError
 __all__ = []
 
 #: RSSI representations (Torres-Sospedra et al. 2015); ``floor`` is the not-heard value.
-from .._positioning_names import CLASSIFIER_NAMES, SCALINGS  # noqa: F401  (re-exported)
+from ._names import CLASSIFIER_NAMES, SCALINGS  # noqa: F401  (re-exported)
 
 
 class RSSIFeatures(TransformerMixin, BaseEstimator):
@@ -96,7 +96,7 @@ def _hgb(seed, n_train, **kw):
 CLASSIFIERS = {"knn": _knn, "rf": _rf, "extratrees": _extra, "logreg": _logreg,
                "lda": _lda, "nb": _nb, "hgb": _hgb}
 if set(CLASSIFIERS) != set(CLASSIFIER_NAMES):  # pragma: no cover - a developer's slip
-    raise ImportError("CLASSIFIERS and _positioning_names.CLASSIFIER_NAMES disagree")
+    raise ImportError("CLASSIFIERS and _names.CLASSIFIER_NAMES disagree")
 
 
 
