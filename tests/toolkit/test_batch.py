@@ -21,6 +21,7 @@ import rasterio
 from affine import Affine
 
 from indoortopo import batch, io, synthetic
+from indoortopo.batch import records, runner, task
 from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, CancelledError, FormatError, InputFileError
 from indoortopo.jobs import BYTES_PER_PIXEL, rooms_job
@@ -28,7 +29,7 @@ from indoortopo.jobs import BYTES_PER_PIXEL, rooms_job
 N_PLANS = 10
 CORRUPT = 3          # plan index whose file is not a raster
 OTHER_CRS = (8, 9)   # plans in EPSG:25833 (the rest in EPSG:25832)
-TOOLKIT = str(Path(batch.__file__).resolve().parents[1])
+TOOLKIT = str(Path(batch.__file__).resolve().parents[2])
 
 # distributed 2022.12 (Debian 12) with tornado 6.2 warns inside its event loop.
 pytestmark = pytest.mark.filterwarnings(
@@ -69,7 +70,7 @@ def cluster():
                      resources={"MEMORY": limit}, dashboard_address=":0", host="127.0.0.1")
     try:
         with Client(c, set_as_default=False) as client:
-            client.run(batch._warm_up)
+            client.run(task._warm_up)
         yield c.scheduler_address
     finally:
         c.close()
@@ -514,18 +515,18 @@ def test_merge_leaves_out_a_broken_plan_and_merges_the_rest(portfolio, cluster, 
 def test_a_task_run_twice_finds_its_plan_done(portfolio, tmp_path):
     (spec,) = batch.load_plans([batch.PlanSpec("p0", str(portfolio / "plan0.tif"))])
     out = tmp_path / "out"
-    batch._check_output_folder(out)
-    checksum = batch._input_checksum(spec.path)
-    opts = batch._options(spec, batch._hotspot_options(None))
-    first = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    runner._check_output_folder(out)
+    checksum = records._input_checksum(spec.path)
+    opts = records._options(spec, runner._hotspot_options(None))
+    first = task._process_plan(spec, str(out), checksum, None, opts, {}, None)
     assert first.status == "done"
     stamps = [f.stat().st_mtime_ns for f in (_record_file(out, "p0"), Path(first.output))]
     time.sleep(0.01)
-    again = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    again = task._process_plan(spec, str(out), checksum, None, opts, {}, None)
     assert again.status == "done" and again.finished == first.finished and again.rooms == first.rooms
     assert [f.stat().st_mtime_ns for f in (_record_file(out, "p0"), Path(first.output))] == stamps
     Path(first.output).write_bytes(b"")  # a damaged output is written again
-    third = batch._process_plan(spec, str(out), checksum, None, opts, {}, None)
+    third = task._process_plan(spec, str(out), checksum, None, opts, {}, None)
     assert third.finished != first.finished and Path(first.output).stat().st_size > 0
 
 

@@ -39,11 +39,22 @@ and ``from indoortopo.io import write_layers`` keep working):
 * :mod:`~indoortopo.io.formats`: YAML (bounded), JSON, CSV, text, graphs, checksums;
 * :mod:`~indoortopo.io.outputs`: output path checks, output sets, :func:`atomic_output`,
   :func:`write_bytes_atomic`;
-* :mod:`~indoortopo.io.memory`: memory estimate and probe;
+* :mod:`~indoortopo.io.memory`: memory estimate and probe (available and total memory, cgroup limits);
+* :mod:`~indoortopo.io.batch_files`: batch manifests (CSV/YAML) as a format, plan downloads, the
+  stop marker of a batch output folder;
 * :mod:`~indoortopo.io.atomic`: temporaries, journals, fault points (the machinery).
 """
 
 from .atomic import output_set
+from .batch_files import (
+    STOP_MARKER,
+    blank_cell,
+    clear_stop_marker,
+    download,
+    read_manifest_rows,
+    stop_requested,
+    write_stop_marker,
+)
 from .floorplan import (
     READ_BYTES_PER_PIXEL,
     RASTERIO_ERRORS,
@@ -57,6 +68,7 @@ from .floorplan import (
     raster_palette,
     read_floorplan,
     read_floorplan_any_crs,
+    ros_map_image,
     with_crs,
 )
 from .formats import (
@@ -77,7 +89,7 @@ from .formats import (
     write_text,
 )
 from .layers import choose_layer, list_layers, read_vector, write_layers
-from .memory import MEMORY_LIMIT_ENV, available_memory, format_bytes, memory_check
+from .memory import MEMORY_LIMIT_ENV, available_memory, format_bytes, memory_check, total_memory
 from .outputs import (
     atomic_output,
     check_output_path,
@@ -137,4 +149,14 @@ __all__ = [
     "gpkg_contents",
     "UNKNOWN_GREYS",
     "UNKNOWN_SHARE",
+    # batch runs (formats owned here since issue 21):
+    "ros_map_image",
+    "total_memory",
+    "read_manifest_rows",
+    "blank_cell",
+    "download",
+    "STOP_MARKER",
+    "stop_requested",
+    "write_stop_marker",
+    "clear_stop_marker",
 ]

@@ -677,6 +677,24 @@ def plan_shape(path):
             return opened.ds.height, opened.ds.width
 
 
+def ros_map_image(path):
+    """The image a ROS map YAML names (beside the YAML when relative), or None if it names none.
+
+    Only the ``image`` key is read (a non-empty string); the other keys are
+    checked where the plan is read (:func:`read_floorplan`, :func:`plan_shape`).
+
+    Raises
+    ------
+    InputFileError, FormatError
+        The YAML is missing or unreadable.
+    """
+    p = Path(os.fspath(path)).expanduser()
+    image = (read_yaml(p, what="ROS map YAML") or {}).get("image")
+    if not isinstance(image, str) or not image:
+        return None
+    return p.parent / image
+
+
 def geographic_problem(plan, name):
     """Why ``plan`` cannot be used as it is when its CRS is geographic, else None.
 

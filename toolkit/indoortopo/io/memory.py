@@ -50,14 +50,36 @@ def available_memory():
             available = None
     # A cgroup (container) limit can be tighter than the machine's memory.
     try:
-        limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
-        if limit != "max":
+        limit = _cgroup_limit()
+        if limit is not None:
             used = int(Path("/sys/fs/cgroup/memory.current").read_text().strip())
-            room = max(int(limit) - used, 0)
+            room = max(limit - used, 0)
             available = room if available is None else min(available, room)
     except (OSError, ValueError):
         pass
     return available
+
+
+def _cgroup_limit():
+    """The cgroup v2 memory limit in bytes, None for none (raises OSError/ValueError when unreadable)."""
+    limit = Path("/sys/fs/cgroup/memory.max").read_text().strip()
+    return None if limit == "max" else int(limit)
+
+
+def total_memory():
+    """Bytes of memory of this machine (psutil, else ``os.sysconf``), capped by a cgroup v2 limit."""
+    try:
+        import psutil
+        total = psutil.virtual_memory().total
+    except ImportError:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    try:
+        limit = _cgroup_limit()
+        if limit is not None:
+            total = min(total, limit)
+    except (OSError, ValueError):
+        pass
+    return int(total)
 
 
 def memory_check(shape, bytes_per_pixel, *, what):
