@@ -80,11 +80,13 @@ from .formats import (
     finite_number,
     iter_csv,
     parse_json_file,
+    read_joblib,
     read_json,
     read_table,
     read_yaml,
     short_repr,
     write_graph,
+    write_joblib,
     write_json,
     write_text,
 )
@@ -159,4 +161,6 @@ __all__ = [
     "stop_requested",
     "write_stop_marker",
     "clear_stop_marker",
+    "read_joblib",
+    "write_joblib",
 ]

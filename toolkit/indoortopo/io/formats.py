@@ -1,7 +1,7 @@
 """Small file formats: the bounded YAML loader, JSON, CSV tables, text, graphs, checksums, value checks.
 
 Owns :func:`read_yaml` (size and alias-expansion limits), :func:`read_json`,
-:func:`read_table`, :func:`write_json`, :func:`write_text`, :func:`write_graph`,
+:func:`read_joblib` / :func:`write_joblib` (saved models), :func:`read_table`, :func:`write_json`, :func:`write_text`, :func:`write_graph`,
 :func:`existing_path`, :func:`file_checksum` / :func:`dataset_checksum`, and the
 helpers that name bad values in messages (:func:`short_repr`,
 :func:`finite_number`).
@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ArgumentError, FormatError, InputFileError
 from .memory import format_bytes
-from .outputs import check_output_path, write_bytes_atomic
+from .outputs import atomic_output, check_output_path, write_bytes_atomic
 
 
 def existing_path(path, what, *, hint=""):
@@ -392,6 +392,43 @@ def write_text(path, text, *, kind="text"):
     if not isinstance(text, str):
         raise ArgumentError(f"text must be a str, got {type(text).__name__}")
     return write_bytes_atomic(p, text, kind=kind)
+
+
+def write_joblib(path, obj, *, kind="model", compress=3):
+    """Write ``obj`` as a joblib (pickle) file atomically; ``kind`` as for :func:`check_output_path`.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    import joblib  # lazy: joblib (and what it pickles) is only needed for saved models
+
+    with atomic_output(path, kind) as tmp:
+        joblib.dump(obj, tmp, compress=compress)
+    return Path(os.fspath(path)).expanduser()
+
+
+def read_joblib(path, *, what="model file"):
+    """The object in a joblib file (library version warnings silenced: the caller checks versions).
+
+    Raises
+    ------
+    InputFileError
+        No such file (``"{what} {path} does not exist"``).
+    FormatError
+        Not a joblib file (``"cannot read {path} as a {what}: ..."``).
+    """
+    import warnings
+
+    import joblib  # lazy: joblib (and what it pickles) is only needed for saved models
+
+    p = existing_path(path, what)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # sklearn's version warning: the caller checks versions
+            return joblib.load(p)
+    except Exception as exc:
+        raise FormatError(f"cannot read {p} as a {what}: {exc}") from None
 
 
 def write_graph(path, graph):

@@ -997,13 +997,10 @@ class RoomModel:
 
     def save(self, path):
         """Write the model as a joblib file (``.joblib``), atomically; returns the path."""
-        import joblib
         payload = {"format": MODEL_FORMAT, **{f: getattr(self, f) for f in (
             "pipeline", "access_points", "classifier", "scaling", "not_heard", "rooms", "versions",
             "scores", "parameters", "created")}, "classes": np.asarray(self.classes)}
-        with io.atomic_output(path, "model") as tmp:
-            joblib.dump(payload, tmp, compress=3)
-        return Path(os.fspath(path)).expanduser()
+        return io.write_joblib(path, payload, kind="model", compress=3)
 
 
 def load_model(path):
@@ -1016,14 +1013,8 @@ def load_model(path):
     FormatError
         Not an indoortopo room model.
     """
-    import joblib
+    payload = io.read_joblib(path, what="model file")
     p = io.existing_path(path, "model file")
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # sklearn's version warning: versions are checked below
-            payload = joblib.load(p)
-    except Exception as exc:
-        raise FormatError(f"cannot read {p} as a model file: {exc}") from None
     if not isinstance(payload, Mapping) or payload.get("format") != MODEL_FORMAT:
         raise FormatError(f"{p} is not an indoortopo room model (made by 'indoortopo positioning "
                           "train' or RoomModel.save)")
