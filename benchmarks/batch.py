@@ -43,6 +43,7 @@ os.environ["PYTHONPATH"] = os.pathsep.join(
 from affine import Affine  # noqa: E402
 
 from indoortopo import batch, io, synthetic  # noqa: E402
+from indoortopo.batch import task as batch_task  # noqa: E402
 from indoortopo.jobs import BYTES_PER_PIXEL  # noqa: E402
 
 
@@ -69,7 +70,7 @@ def run(manifest, work, n_workers):
                            dashboard_address=":0", host="127.0.0.1")
     client = Client(cluster, set_as_default=False)
     try:
-        client.run(batch._warm_up)
+        client.run(batch_task._warm_up)
         startup = time.perf_counter() - t0
         t = time.perf_counter()
         client.gather([client.submit(_noop, pure=False) for _ in range(100)])

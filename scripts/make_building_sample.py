@@ -3,7 +3,7 @@
 Writes toolkit/indoortopo/data/sample_floor2.tif (the second floor, same
 transform and CRS as sample_floor.tif), sample_connectors.geojson (stairs and
 an elevator) and sample_building.yaml (the building file).  Everything is made
-by indoortopo._building_sample, so it can be rebuilt at any time.
+by indoortopo.building.sample, so it can be rebuilt at any time.
 """
 
 import json
@@ -12,7 +12,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "toolkit"))
 
-from indoortopo import _building_sample as bs, io, synthetic  # noqa: E402
+from indoortopo import io, synthetic  # noqa: E402
+from indoortopo.building import sample as bs  # noqa: E402
 
 BUILDING_YAML = """\
 # The bundled two-floor sample building (written by scripts/make_building_sample.py).

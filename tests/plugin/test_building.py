@@ -5,7 +5,7 @@ from qgis.core import QgsApplication, QgsVectorLayer
 
 import processing
 
-from indoortopo import _building_sample as bs
+from indoortopo.building import sample as bs
 from indoortopo import synthetic
 from indoortopo.building import BuildingRouter, building_rooms, load_building
 

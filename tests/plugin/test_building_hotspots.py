@@ -16,8 +16,9 @@ from qgis.core import (
 )
 
 import processing
-from indoortopo import _building_sample as bs
-from indoortopo import report, stats
+from indoortopo.building import sample as bs
+from indoortopo import stats
+from indoortopo.stats import report
 from indoortopo.building import building_hotspots, building_room_graph, building_rooms, load_building
 
 CRS = "EPSG:25832"

@@ -18,7 +18,7 @@ from qgis.core import (
 
 import processing
 
-from indoortopo import _building_sample as bs
+from indoortopo.building import sample as bs
 from indoortopo import synthetic
 from indoortopo.building import (ALTERNATIVE_METHODS, BuildingRouter, building_alternatives,
                                  guide_building, load_building)

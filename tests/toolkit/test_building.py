@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, Polygon
 
-from indoortopo import _building_sample as bs
+from indoortopo.building import sample as bs
 from indoortopo import io, synthetic
 from indoortopo.building import (
     Building,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
-from indoortopo import _building_sample as bs
+from indoortopo.building import sample as bs
 from indoortopo import io, synthetic
 from indoortopo.alternatives import alternatives
 from indoortopo.building import (
@@ -214,7 +214,7 @@ def test_distinct_threshold_is_the_single_floor_default_and_applies():
 
 
 def test_the_distinct_rule_on_partly_shared_legs():
-    from indoortopo._building_alternatives import _Cand, _distinct
+    from indoortopo.building.alternatives import _Cand, _distinct
     from indoortopo.building import Leg
     b = loop_building()
     br = BuildingRouter(b, weighting="plain")

@@ -1,4 +1,4 @@
-"""indoortopo.report: the HTML hotspot report of a building (a section per floor, one for the building)."""
+"""indoortopo.stats.report: the HTML hotspot report of a building (a section per floor, one for the building)."""
 
 import base64
 import html
@@ -9,8 +9,9 @@ import geopandas as gpd
 import numpy as np
 import pytest
 
-from indoortopo import _building_sample as bs
-from indoortopo import io, report, stats
+from indoortopo.building import sample as bs
+from indoortopo import io, stats
+from indoortopo.stats import report
 from indoortopo.building import (
     Building,
     building_hotspots,

@@ -22,7 +22,8 @@ from rasterio import features
 from shapely.geometry import LineString, Point, box, shape
 from shapely.ops import unary_union
 
-from indoortopo import cli, io, report, stats, synthetic
+from indoortopo import cli, io, stats, synthetic
+from indoortopo.stats import report
 from indoortopo.errors import ArgumentError
 
 CRS = "EPSG:25832"

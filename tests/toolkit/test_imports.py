@@ -27,8 +27,8 @@ KNOWN_CYCLES = {
 }
 
 #: Modules whose function-level imports are not checked for a reason yet: being edited in other
-#: steps of issue 21 (the CLI layer, batch, io, jobs, the kernels and their registry).
-UNCHECKED = ("indoortopo.cli", "indoortopo._cli_", "indoortopo.jobs", "indoortopo.batch", "indoortopo.io",
+#: steps of issue 21 (the CLI layer, io, jobs, the kernels and their registry).
+UNCHECKED = ("indoortopo.cli", "indoortopo._cli_", "indoortopo.jobs", "indoortopo.io",
              "indoortopo._kernels", "indoortopo._scans", "indoortopo._compile")
 
 
@@ -129,8 +129,8 @@ def test_graph_reads_function_level_and_relative_imports():
     _, graph = _graph()
     top = {t for t, _, inner, _ in graph["indoortopo.alternatives"] if not inner}
     assert {"indoortopo.routing", "indoortopo._alternatives_kernels", "indoortopo.io"} <= top
-    inner = {t for t, _, inner, _ in graph["indoortopo.building"] if inner}
-    assert "indoortopo.stats" in inner  # building_hotspots loads stats on use
+    inner = {t for t, _, inner, _ in graph["indoortopo.building.rooms"] if inner}
+    assert "indoortopo.jobs" in inner  # building_rooms loads the rooms stage on use
     assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.classifier"]}
 
 
@@ -185,3 +185,32 @@ def test_every_module_imports_alone():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=str(PACKAGE.parent), timeout=600)
     assert done.returncode == 0, "modules that fail to import alone:\n" + done.stdout + done.stderr
+
+
+def test_split_packages_keep_their_public_names():
+    """building, stats, batch and positioning became packages: every name of their ``__all__`` (the
+    old modules' public names, plus building hot spots under both paths) still resolves."""
+    code = textwrap.dedent("""
+        import importlib
+        missing = []
+        for pkg in ("indoortopo.building", "indoortopo.stats", "indoortopo.batch", "indoortopo.positioning"):
+            m = importlib.import_module(pkg)
+            missing += [f"{pkg}.{n}" for n in m.__all__ if not hasattr(m, n)]
+        import indoortopo.building as b, indoortopo.stats as s
+        assert b.building_hotspots is s.building_hotspots and b.floor_summary is s.floor_summary
+        print(" ".join(missing))
+    """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=str(PACKAGE.parent), timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == []
+
+
+def test_building_does_not_import_stats():
+    """The direction of the split: stats imports building (building hot spots), never the other way."""
+    _, graph = _graph()
+    building = [m for m in graph if m == "indoortopo.building" or m.startswith("indoortopo.building.")]
+    back = [f"{m}:{line}" for m in building for t, line, *_ in graph[m]
+            if t == "indoortopo.stats" or t.startswith("indoortopo.stats.")]
+    assert not back, back
+    assert "indoortopo.building" in {t for t, *_ in graph["indoortopo.stats.building"]}

@@ -1,4 +1,4 @@
-"""indoortopo.report: the HTML hotspot report, checked in headless Chromium, and map exports."""
+"""indoortopo.stats.report: the HTML hotspot report, checked in headless Chromium, and map exports."""
 
 import base64
 import html
@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from affine import Affine
 
-from indoortopo import io, report, stats
+from indoortopo import io, stats
+from indoortopo.stats import report
 from indoortopo.errors import OutputPathError
 from indoortopo.jobs import rooms_job
 

@@ -12,10 +12,11 @@ from affine import Affine
 from shapely.geometry import Point, box
 
 from indoortopo import cli, io, stats
+from indoortopo.stats import _pysal, autocorrelation
 from indoortopo.errors import ArgumentError, FormatError, InputFileError
 from indoortopo.jobs import rooms_job
 
-esda = stats.esda
+esda = _pysal.esda  # esda as the toolkit imports it (quietly)
 CRS = "EPSG:25832"
 N = 6  # 6 x 6 rooms
 
@@ -322,13 +323,13 @@ def test_statistics_equal_esda_on_the_same_weights(layers, transform):
     lisa = stats.local_moran(y, w, permutations=99, seed=4)
     glob = stats.global_autocorrelation(y, w, permutations=99, seed=4)
     wb = stats.room_weights(layers, transform="b")
-    g = stats.G_Local(y, wb, transform="B", star=True, permutations=0)
+    g = _pysal.G_Local(y, wb, transform="B", star=True, permutations=0)
     np.testing.assert_allclose(gi.z, g.Zs)
     np.testing.assert_allclose(gi.p_norm, 2 * g.p_norm)
     lm = esda.Moran_Local(y, stats.room_weights(layers, transform=transform),
                           transformation=transform, permutations=0)
     np.testing.assert_allclose(lisa.I, lm.Is)
-    assert lisa.quadrant.tolist() == [stats._QUADRANTS[q] for q in lm.q]
+    assert lisa.quadrant.tolist() == [autocorrelation._QUADRANTS[q] for q in lm.q]
     m = esda.Moran(y, stats.room_weights(layers, transform=transform), transformation=transform,
                    permutations=0)
     c = esda.Geary(y, stats.room_weights(layers, transform=transform), transformation=transform,
@@ -371,8 +372,8 @@ def test_permutation_p_values_agree_with_esda_crand(layers):
     w = stats.room_weights(layers, transform="b")
     y = np.random.default_rng(2).gamma(2.0, 3.0, len(layers["rooms"]))
     gi = stats.local_gi(y, w, permutations=9999, seed=1)
-    with stats._quiet_libpysal():
-        g = stats.G_Local(y, stats.room_weights(layers, transform="b"), transform="B", star=True,
+    with _pysal._quiet_libpysal():
+        g = _pysal.G_Local(y, stats.room_weights(layers, transform="b"), transform="B", star=True,
                           permutations=9999, seed=1, n_jobs=1, keep_simulations=False)
     np.testing.assert_allclose(gi.p_sim, g.p_sim, atol=0.02)
 

@@ -284,8 +284,10 @@ def _run_alternatives(args, progress, start, goal, via):
 
 
 def run_hotspots(args, progress):
-    from . import io, report, stats
-    from .building import building_hotspots, building_rooms, floor_summary, load_building
+    from . import io, stats
+    from .stats import report
+    from .building import building_rooms, load_building
+    from .stats import building_hotspots, floor_summary
     io.check_output_path(args.output, "vector")
     if args.report:
         report.check_report_path(args.report)

@@ -110,7 +110,8 @@ def add_parser(subparsers, reading_options):
 
 
 def run(args, progress):
-    from . import io, report, stats
+    from . import io, stats
+    from .stats import report
 
     if args.grid is not None and args.events is None:
         raise ArgumentError("--grid counts events: it needs --events, not --field")

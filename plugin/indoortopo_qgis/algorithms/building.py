@@ -585,8 +585,9 @@ class BuildingHotspotsAlgorithm(BuildingAlgorithm):
 
         stats = _stats_module()
         import indoortopo
-        from indoortopo import report
-        from indoortopo.building import building_hotspots, building_rooms, floor_summary
+        from indoortopo.stats import report
+        from indoortopo.building import building_rooms
+        from indoortopo.stats import building_hotspots, floor_summary
 
         from .. import adapter
 

@@ -376,7 +376,7 @@ class HotspotsAlgorithm(StatsAlgorithm):
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         stats = _stats_module()
-        from indoortopo import report
+        from indoortopo.stats import report
 
         from .. import adapter
 

@@ -40,12 +40,20 @@ and ``from indoortopo.io import write_layers`` keep working):
 * :mod:`~indoortopo.io.outputs`: output path checks, output sets, :func:`atomic_output`,
   :func:`write_bytes_atomic`;
 * :mod:`~indoortopo.io.memory`: memory estimate and probe (available and total memory, cgroup limits);
+* :mod:`~indoortopo.io.building_spec`: building files (YAML/JSON) and connector layers as a format;
 * :mod:`~indoortopo.io.batch_files`: batch manifests (CSV/YAML) as a format, plan downloads, the
   stop marker of a batch output folder;
 * :mod:`~indoortopo.io.atomic`: temporaries, journals, fault points (the machinery).
 """
 
 from .atomic import output_set
+from .building_spec import (
+    frame_records,
+    inline_connector_records,
+    read_building_spec,
+    read_connector_records,
+    spec_number,
+)
 from .batch_files import (
     STOP_MARKER,
     blank_cell,
@@ -151,7 +159,7 @@ __all__ = [
     "gpkg_contents",
     "UNKNOWN_GREYS",
     "UNKNOWN_SHARE",
-    # batch runs (formats owned here since issue 21):
+    # batch runs and building files (formats owned here since issue 21):
     "ros_map_image",
     "total_memory",
     "read_manifest_rows",
@@ -163,4 +171,9 @@ __all__ = [
     "clear_stop_marker",
     "read_joblib",
     "write_joblib",
+    "read_building_spec",
+    "read_connector_records",
+    "inline_connector_records",
+    "frame_records",
+    "spec_number",
 ]

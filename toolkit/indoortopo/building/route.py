@@ -1,11 +1,11 @@
-"""What building routing, its alternatives and its guidance share (re-exported by :mod:`indoortopo.building`).
+"""Building routes: what building routing, its alternatives and its guidance share (re-exported by :mod:`indoortopo.building`).
 
 The results of :class:`~indoortopo.building.BuildingRouter` (:class:`Leg`,
 :class:`Transfer`, :class:`BuildingRoute`), their line layer
 (:func:`route_legs_layer`) and the small helpers the router and
-:mod:`indoortopo._building_alternatives` both use.  It sits below
-``building``, ``_building_alternatives`` and ``_building_guidance``, which
-import from it and never the other way round.
+:mod:`indoortopo.building.alternatives` both use.  It sits below
+``building.router``, ``building.alternatives`` and ``building.guidance``,
+which import from it and never the other way round.
 """
 
 import math
@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import LineString
 
-from .vector import layer_frame
+from ..vector import layer_frame
 
 __all__ = ["Leg", "Transfer", "BuildingRoute", "route_legs_layer"]
 

@@ -55,11 +55,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _validate
-from ._building_core import Leg, _at, route_legs_layer
-from .alternatives import METHODS as FLOOR_METHODS
-from .alternatives import _count, _fraction, alternatives, parse_distinct
-from .errors import ArgumentError
+from .. import _validate
+from .route import _at, Leg, route_legs_layer
+from ..alternatives import _count, _fraction, alternatives, METHODS as FLOOR_METHODS, parse_distinct
+from ..errors import ArgumentError
 
 __all__ = ["BuildingAlternative", "BuildingAlternatives", "ALTERNATIVE_METHODS", "MAX_SHARING",
            "alternatives_for", "building_alternatives_layer"]

@@ -21,7 +21,7 @@ at most ``N`` plus the number of floor changes of the route.
 
 from dataclasses import dataclass, field
 
-from .guidance import Instruction, guide
+from ..guidance import guide, Instruction
 
 __all__ = ["BuildingInstruction", "BuildingGuidance", "guide_route"]
 

@@ -35,9 +35,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, PathPatch
 from matplotlib.path import Path as MplPath
 
-from . import __version__
-from .io import atomic_output, check_output_path, write_text
-from .errors import ArgumentError, OutputPathError
+from .. import __version__
+from ..io import atomic_output, check_output_path, write_text
+from ..errors import ArgumentError, OutputPathError
 
 __all__ = ["GI_COLOURS", "LISA_COLOURS", "gi_map_figure", "lisa_map_figure",
            "moran_scatter_figure", "maps_figure", "render_report", "write_report", "save_maps",

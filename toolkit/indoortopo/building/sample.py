@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import synthetic
-from .pyramid import contraction_pyramid
+from .. import synthetic
+from ..pyramid import contraction_pyramid
 
 __all__ = ["SampleBuilding", "sample_building", "second_floor", "building_path",
            "FLOOR2_SEED", "STOREY"]
@@ -89,4 +89,4 @@ def sample_building():
 
 def building_path():
     """Path of the bundled sample building file."""
-    return Path(__file__).with_name("data") / "sample_building.yaml"
+    return Path(__file__).parent.parent / "data" / "sample_building.yaml"

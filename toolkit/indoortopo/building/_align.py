@@ -23,8 +23,8 @@ from rasterio.crs import CRS
 from rasterio.enums import Resampling
 from rasterio.warp import reproject
 
-from .errors import FloorplanError
-from .io import Floorplan
+from ..errors import FloorplanError
+from ..io import Floorplan
 
 __all__ = []
 
