@@ -11,6 +11,7 @@ from affine import Affine
 from PIL import Image
 
 from indoortopo import batch, cli, io, synthetic
+from indoortopo.batch import runner
 from indoortopo.building import validate_building
 from indoortopo.errors import ArgumentError, FormatError
 from indoortopo.routing import Router
@@ -42,7 +43,7 @@ def test_batch_summary_counts_are_whole_numbers(tmp_path):
     done = batch.PlanOutcome("a", "B", "a", "a.png", "done", rooms=41, doors=40, free_area=12.5)
     failed = batch.PlanOutcome("b", "B", "b", "b.png", "failed", error_kind="FormatError",
                                error_message="bad")
-    batch._write_tables(tmp_path, [done, failed])
+    runner._write_tables(tmp_path, [done, failed])
     lines = (tmp_path / "summary.csv").read_text().splitlines()
     assert lines[1].startswith("a,B,a,done,41,40,12.5,")
     assert lines[2].startswith("b,B,b,failed,,,")
