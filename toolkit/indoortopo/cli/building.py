@@ -256,9 +256,11 @@ def _run_alternatives(args, progress, start, goal, via):
 
 
 def run_hotspots(args, progress):
-    from .. import io, report, stats  # lazy: start-up: the command's work, not its parser
+    from .. import io, stats  # lazy: start-up: the command's work, not its parser
+    from ..stats import report  # lazy: start-up: the command's work, not its parser
     from .._validate import Progress  # lazy: start-up: the command's work, not its parser
-    from ..building import building_hotspots, building_rooms, floor_summary, load_building  # lazy: start-up: the command's work, not its parser
+    from ..building import building_rooms, load_building  # lazy: start-up: the command's work, not its parser
+    from ..stats import building_hotspots, floor_summary  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "vector")
     if args.report:
         report.check_report_path(args.report)

@@ -123,7 +123,7 @@ def _predict(args, progress):
 
 
 def add_arguments(p):
-    from .._positioning_names import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS  # lazy: start-up: the command's work, not its parser
+    from ..positioning import CLASSIFIER_NAMES as CLASSIFIERS, CV_GROUPS, SCALINGS  # lazy: start-up: the command's work, not its parser
     options.describe(
         p, "Which room is a Wi-Fi fingerprint from?  Simulate fingerprint surveys, train "
            "a room classifier on fingerprints labelled by a room layer (with grouped "
