@@ -1,4 +1,4 @@
-"""Benchmark of indoortopo.alternatives: quality per method and speed against one query.
+"""Benchmark of indoortopo.routing.alternatives: quality per method and speed against one query.
 
 Prints, from one run (targets from the alternative-routes issue):
 
@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
 from indoortopo import io, synthetic  # noqa: E402
-from indoortopo.alternatives import METHODS, alternatives  # noqa: E402
+from indoortopo.routing.alternatives import METHODS, alternatives  # noqa: E402
 from indoortopo.routing import Router  # noqa: E402
 
 IPA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"

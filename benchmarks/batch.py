@@ -44,7 +44,7 @@ from affine import Affine  # noqa: E402
 
 from indoortopo import batch, io, synthetic  # noqa: E402
 from indoortopo.batch import task as batch_task  # noqa: E402
-from indoortopo.jobs import BYTES_PER_PIXEL  # noqa: E402
+from indoortopo.topology.jobs import BYTES_PER_PIXEL  # noqa: E402
 
 
 def make_plans(folder, n, shape):

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "tests" / "toolkit"))
 
 from door_metrics import door_errors  # noqa: E402
 from indoortopo import io, synthetic  # noqa: E402
-from indoortopo.jobs import rooms_job  # noqa: E402
+from indoortopo.topology.jobs import rooms_job  # noqa: E402
 
 
 def _seeds(text):

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
 from indoortopo import io  # noqa: E402
-from indoortopo.guidance import MIN_LENGTH, guide  # noqa: E402
+from indoortopo.routing.guidance import MIN_LENGTH, guide  # noqa: E402
 from indoortopo.routing import Router  # noqa: E402
 
 IPA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"

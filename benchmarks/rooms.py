@@ -3,7 +3,7 @@
 Prints ratios measured in this run (targets from the foundation issue):
 
 1. in memory, a 4000 x 4000 synthetic office floor of 0.05 m pixels:
-   :func:`indoortopo.jobs.rooms_job` with its defaults, as ``indoortopo
+   :func:`indoortopo.topology.jobs.rooms_job` with its defaults, as ``indoortopo
    rooms`` runs it (the chords of the wide openings, heights and component
    tree of the cut plan, the merge method with its speck check, rooms, doors
    and adjacency, furniture drawn in) within 1x one
@@ -38,12 +38,13 @@ from scipy import ndimage
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
-from indoortopo import _furniture, _openings, io, synthetic  # noqa: E402
-from indoortopo.pyramid import contraction_pyramid  # noqa: E402
-from indoortopo.jobs import rooms_job  # noqa: E402
-from indoortopo.rooms import segment_rooms  # noqa: E402
-from indoortopo.tree import component_tree  # noqa: E402
-from indoortopo.vector import room_layers  # noqa: E402
+from indoortopo.topology import _furniture, _openings  # noqa: E402
+from indoortopo import io, synthetic  # noqa: E402
+from indoortopo.topology.pyramid import contraction_pyramid  # noqa: E402
+from indoortopo.topology.jobs import rooms_job  # noqa: E402
+from indoortopo.topology.rooms import segment_rooms  # noqa: E402
+from indoortopo.topology.tree import component_tree  # noqa: E402
+from indoortopo.topology.vector import room_layers  # noqa: E402
 
 IPA = ROOT.parent / "shared" / "data" / "rooms" / "ipa"
 ROSE2 = ROOT.parent / "shared" / "data" / "rooms" / "rose2-dev"
@@ -82,7 +83,7 @@ _MEMORY_CHILD = """
 import sys, numpy as np
 sys.path.insert(0, {toolkit!r})
 from indoortopo import io, synthetic
-from indoortopo.jobs import rooms_job
+from indoortopo.topology.jobs import rooms_job
 free = io.floorplan_from_array(synthetic.office_floor(({n}, {n}), seed=1).free, pixel_size=0.05)
 small = io.floorplan_from_array(synthetic.office_floor((300, 300), seed=1).free, pixel_size=0.05)
 rooms_job(small)

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
 from indoortopo import io, synthetic  # noqa: E402
-from indoortopo.pyramid import contraction_pyramid  # noqa: E402
+from indoortopo.topology.pyramid import contraction_pyramid  # noqa: E402
 from indoortopo.routing import Router  # noqa: E402
 
 MOVINGAI = ROOT.parent / "shared" / "data" / "paths" / "movingai"

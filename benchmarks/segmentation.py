@@ -3,7 +3,7 @@
 For every map ``X`` in ``../shared/data/rooms/ipa`` (relative to the repo
 root) the plans ``X.png`` (unfurnished) and ``X_furnitures.png`` are read
 with :func:`indoortopo.io.read_floorplan` (default threshold), segmented with
-:func:`indoortopo.rooms.segment_rooms` for each method, and scored with
+:func:`indoortopo.topology.rooms.segment_rooms` for each method, and scored with
 :func:`indoortopo.evaluate.evaluate` against the rooms of
 ``X_gt_segmentation.png`` (:func:`indoortopo.evaluate.truth_from_lines`; the
 furnished plan is scored against the same, unfurnished ground truth).  As in
@@ -34,7 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
-from indoortopo import io, rooms, synthetic
+from indoortopo import io, synthetic
+from indoortopo.topology import rooms
 from indoortopo.evaluate import evaluate, read_truth
 
 ROOT = Path(__file__).resolve().parent.parent

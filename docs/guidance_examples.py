@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "toolkit"))
 
 from indoortopo import io, synthetic  # noqa: E402
-from indoortopo.guidance import guidance_job, write_map  # noqa: E402
+from indoortopo.routing.guidance import guidance_job, write_map  # noqa: E402
 
 
 def _pt(plan, row, col):

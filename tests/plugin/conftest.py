@@ -84,7 +84,7 @@ def two_rooms_tif(data_dir):
 @pytest.fixture(scope="session")
 def expected(office_tif):
     """What the toolkit gives when called directly on the same file."""
-    from indoortopo.jobs import pyramid_job, rooms_job
+    from indoortopo.topology.jobs import pyramid_job, rooms_job
 
     plan = tio.read_floorplan(office_tif)
     return {"plan": plan, "rooms": rooms_job(plan), "pyramid": pyramid_job(plan, tau=12)}

@@ -82,7 +82,7 @@ def test_rooms_two_rooms_and_door(plugin, two_rooms_tif):
 
 
 def test_rooms_method_parameter_matches_the_toolkit(plugin, office_tif, expected):
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     for index, method in enumerate(("merge", "paper")):
         res = processing.run("indoortopo:rooms", {
@@ -264,7 +264,7 @@ def _cubicles_tif(path, pixel):
 
 def test_rooms_with_openings_match_toolkit(plugin, tmp_path):
     from indoortopo import io as tio
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
     res = processing.run("indoortopo:rooms", {
@@ -289,7 +289,7 @@ def test_rooms_over_furniture_match_toolkit(plugin, tmp_path):
     from conftest import _transform
     from indoortopo import io as tio
     from indoortopo import synthetic
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     free = synthetic.office_floor((300, 400), seed=3, furniture=0.4).free
     tif = tmp_path / "furnished.tif"
@@ -313,7 +313,7 @@ def test_rooms_with_openings_checked_apply_where_they_can(plugin, tmp_path):
     """Checked openings and furniture (the default) are skipped for the paper method and for a
     plan in pixels, as in the toolkit, instead of failing the run."""
     from indoortopo import io as tio
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     tif = _cubicles_tif(tmp_path / "cubicles.tif", 0.05)
     base = {"INPUT": str(tif), "OPENINGS": True, "FURNITURE": True, "ROOMS": "TEMPORARY_OUTPUT",
@@ -331,7 +331,7 @@ def test_rooms_map_kind_scan_and_drawing(plugin, tmp_path):
     """A scan (unknown grey 205) leaves its ray fragment unassigned; Map kind = drawing does not."""
     from conftest import _transform
     from indoortopo import io as tio
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     img = np.full((60, 90), 205, np.uint8)
     img[9:41, 9:51] = 0

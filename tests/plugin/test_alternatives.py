@@ -10,7 +10,7 @@ import processing
 
 from indoortopo import io as tio
 from indoortopo import synthetic
-from indoortopo.alternatives import alternatives_job
+from indoortopo.routing.alternatives import alternatives_job
 
 PIXEL = 0.1
 FIELDS = {"rank", "length", "cost", "stretch", "len_ratio", "h_sig", "sharing", "max_share", "local_opt",

@@ -8,7 +8,7 @@ from conftest import CRS, ORIGIN, PIXEL
 import processing
 
 from indoortopo import io as tio
-from indoortopo.guidance import guidance_job
+from indoortopo.routing.guidance import guidance_job
 
 STEP_FIELDS = {"step", "kind", "direction", "angle", "length", "unit", "dist_from", "dist_to",
                "doors", "turns", "level", "text"}

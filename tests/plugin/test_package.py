@@ -54,7 +54,7 @@ def test_zip_layout(plugin_zip):
     assert {n.split("/")[0] for n in names} == {"indoortopo_qgis"}
     for required in ("__init__.py", "metadata.txt", "icon.png", "LICENSE", "provider.py",
                      "adapter.py", "algorithms/rooms.py", "ext/indoortopo/__init__.py",
-                     "ext/indoortopo/jobs.py", "ext/indoortopo/io/__init__.py"):
+                     "ext/indoortopo/topology/jobs.py", "ext/indoortopo/io/__init__.py"):
         assert f"indoortopo_qgis/{required}" in names
     assert not [n for n in names if "__pycache__" in n or n.endswith((".pyc", ".nbi", ".nbc"))]
 

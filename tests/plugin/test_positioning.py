@@ -11,7 +11,7 @@ import processing
 
 from indoortopo import io as tio
 from indoortopo import positioning as P
-from indoortopo.jobs import rooms_job
+from indoortopo.topology.jobs import rooms_job
 from indoortopo.positioning.simulate import simulate_survey
 
 

@@ -119,8 +119,8 @@ def test_route_uses_a_given_rooms_layer_or_label_raster(plugin, office_tif, ends
     import numpy as np
     from qgis.core import QgsProcessingException, QgsRasterLayer
 
-    from indoortopo import vector
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology import vector
+    from indoortopo.topology.jobs import rooms_job
 
     (a, b) = ends
     plan = tio.read_floorplan(office_tif)

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from scipy import ndimage
 
 from indoortopo import io, synthetic
-from indoortopo.alternatives import (
+from indoortopo.routing.alternatives import (
     DISTINCT,
     METHODS,
     alternatives,
@@ -438,7 +438,7 @@ def test_pillars_do_not_make_routes_different(method):
 
 
 def test_h_signature_by_hand():
-    from indoortopo.alternatives import h_signature
+    from indoortopo.routing.alternatives import h_signature
 
     rays = np.array([[2, 3], [2, 6]])
     over = np.array([[3, 1], [2, 1], [1, 2], [1, 3], [1, 4], [1, 5], [1, 6], [1, 7], [2, 8]])
@@ -466,7 +466,7 @@ def _classes_within(router, a, b, bound, rays):
     """Reference: Dijkstra over (pixel, H-signature) states, pruned with the exact distance to b."""
     import heapq
 
-    from indoortopo.alternatives import h_signature
+    from indoortopo.routing.alternatives import h_signature
 
     free, h = router.pyramid.free, router.pyramid.height
     rows, cols = free.shape
@@ -509,7 +509,7 @@ def _classes_within(router, a, b, bound, rays):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_block_grid_gives_the_homotopy_classes_within_the_bound(method):
-    from indoortopo.alternatives import _workspace
+    from indoortopo.routing.alternatives import _workspace
 
     free = _block_grid()
     r = Router(free)
@@ -535,7 +535,7 @@ def test_block_grid_gives_the_homotopy_classes_within_the_bound(method):
 def test_penalty_band_moves_the_next_search_off_the_route():
     # one wide corridor, no obstacle: the second penalised search must leave the first
     # route's band (not run one pixel beside it)
-    from indoortopo.alternatives import _workspace
+    from indoortopo.routing.alternatives import _workspace
 
     free = box_free = np.zeros((22, 62), bool)
     box_free[1:-1, 1:-1] = True

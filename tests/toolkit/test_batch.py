@@ -24,7 +24,7 @@ from indoortopo import batch, io, synthetic
 from indoortopo.batch import records, runner, task
 from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, CancelledError, FormatError, InputFileError
-from indoortopo.jobs import BYTES_PER_PIXEL, rooms_job
+from indoortopo.topology.jobs import BYTES_PER_PIXEL, rooms_job
 
 N_PLANS = 10
 CORRUPT = 3          # plan index whose file is not a raster

@@ -429,7 +429,7 @@ def _walk_length_sum(g):
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 8])
 def test_guidance_across_two_floors_names_the_connector(n):
     from indoortopo.building import BuildingInstruction, guide_building
-    from indoortopo.guidance import Instruction
+    from indoortopo.routing.guidance import Instruction
     b = two_floors()
     r = building_route(b, (*xy(*ROOM_A), "F0"), (*xy(*ROOM_A), "F1"), weighting="plain")
     g = guide_building(r, max_instructions=n)

@@ -8,7 +8,7 @@ from shapely.geometry import Point
 
 from indoortopo.building import sample as bs
 from indoortopo import io, synthetic
-from indoortopo.alternatives import alternatives
+from indoortopo.routing.alternatives import alternatives
 from indoortopo.building import (
     MAX_SHARING,
     Building,

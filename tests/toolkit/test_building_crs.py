@@ -24,7 +24,7 @@ from indoortopo.building import (
 )
 from indoortopo.cli import main
 from indoortopo.errors import FloorplanError, FormatError
-from indoortopo.vector import pixel_to_map
+from indoortopo.topology.vector import pixel_to_map
 
 UTM = "EPSG:25832"
 ORIGIN = (413000.0, 5318016.0)  # upper-left corner of the first floor (ETRS89 / UTM 32N)

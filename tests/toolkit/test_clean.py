@@ -1,4 +1,4 @@
-"""Cleaning steps on a free mask: indoortopo.clean."""
+"""Cleaning steps on a free mask: indoortopo.topology.clean."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
 import naive
-from indoortopo import _runs, clean
+from indoortopo.topology import _runs, clean
 from indoortopo.errors import ArgumentError, FloorplanError
 
 

@@ -9,7 +9,8 @@ import pytest
 import rasterio
 from affine import Affine
 
-from indoortopo import cli, io, synthetic, vector
+from indoortopo import cli, io, synthetic
+from indoortopo.topology import vector
 
 CRS = "EPSG:25832"
 

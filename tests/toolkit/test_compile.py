@@ -28,8 +28,9 @@ def _run(args, cache, **kw):
 _CHECK = textwrap.dedent("""
     import json, sys
     from numba.core.registry import CPUDispatcher
-    from indoortopo import _compile, io, jobs
-    from indoortopo.alternatives import alternatives_job
+    from indoortopo import _compile, io
+    from indoortopo.topology import jobs
+    from indoortopo.routing.alternatives import alternatives_job
     from indoortopo.routing import route_job
     plan = io.read_floorplan(sys.argv[1])
     r = jobs.rooms_job(plan)
@@ -103,7 +104,7 @@ def test_compile_command_compiles_every_kernel(first_runs):
     assert out["unregistered"] == []
     # the jobs reach nearly every kernel (the rest are fallbacks for rare cases)
     assert set(_compile.kernel_names()) - set(out["hits"]) <= {
-        "_kernels.basin_boundaries", "_furniture._paint", "_kernels._relabel"}
+        "topology._kernels.basin_boundaries", "topology._furniture._paint", "topology._kernels._relabel"}
 
 
 @pytest.mark.slow
@@ -139,20 +140,20 @@ def test_plan_shares_the_work_longest_first(monkeypatch):
 
 def test_groups_name_registered_modules():
     for group, entries in _compile.GROUPS.items():
-        assert {e for e in entries if "." not in e} <= set(_compile.KERNELS), group
-        assert {e for e in entries if "." in e} <= set(_compile.kernel_names()), group
+        # an entry is a module of the registry or one of its kernels (module names have dots)
+        assert {e for e in entries if e not in _compile.KERNELS} <= set(_compile.kernel_names()), group
     assert set(_compile.RARE) <= set(_compile.kernel_names())
-    assert _compile.kernel_names(["rooms"])[0] == "_kernels._chessboard_height"
+    assert _compile.kernel_names(["rooms"])[0] == "topology._kernels._chessboard_height"
     assert set(_compile.kernel_names(["route"])) > set(_compile.kernel_names(["rooms"]))
 
 
 def test_rooms_group_leaves_the_scan_and_rare_kernels_to_their_jobs():
     rooms, scan = set(_compile.kernel_names(["rooms"])), set(_compile.kernel_names(["scan"]))
-    assert "_scans._room_stats" in scan and not any(n.startswith("_scans.") for n in rooms)
+    assert "topology._scans._room_stats" in scan and not any(n.startswith("topology._scans.") for n in rooms)
     assert rooms.isdisjoint(_compile.RARE)
-    assert scan - rooms == {n for n in _compile.kernel_names() if n.startswith("_scans.")} | {
-        "_kernels.basin_boundaries"}
-    assert "_kernels._basin_tables" in rooms and "_trace.trace_rings" in rooms
+    assert scan - rooms == {n for n in _compile.kernel_names() if n.startswith("topology._scans.")} | {
+        "topology._kernels.basin_boundaries"}
+    assert "topology._kernels._basin_tables" in rooms and "topology._trace.trace_rings" in rooms
     assert set(_compile.kernel_names(["rooms", "scan"])) == scan
 
 

@@ -8,12 +8,13 @@ from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
 from door_metrics import border_points, door_errors, hausdorff_to_segment
-from indoortopo import _doorways, synthetic
+from indoortopo.topology import _doorways
+from indoortopo import synthetic
 from indoortopo.io import floorplan_from_array
-from indoortopo.jobs import rooms_job
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.rooms import rooms_from_basins, segment_rooms
-from indoortopo.tree import component_tree
+from indoortopo.topology.jobs import rooms_job
+from indoortopo.topology.pyramid import contraction_pyramid
+from indoortopo.topology.rooms import rooms_from_basins, segment_rooms
+from indoortopo.topology.tree import component_tree
 
 EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -93,7 +94,7 @@ def test_two_rooms_line_and_border_match_the_opening(plan):
 
 def _plain(free):
     """Rooms of the merge method without the doorway step (rooms_from_basins alone)."""
-    from indoortopo._methods import merge_kernels
+    from indoortopo.topology._methods import merge_kernels
 
     p = contraction_pyramid(free)
     tree = component_tree(p)

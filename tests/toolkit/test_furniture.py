@@ -6,7 +6,8 @@ from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
 import naive
-from indoortopo import _furniture, rooms, synthetic
+from indoortopo.topology import _furniture, rooms
+from indoortopo import synthetic
 from indoortopo.errors import ArgumentError
 
 PX = 0.05  # metres per pixel: the defaults are in metres (2 m = 40 px, 3 m = 60 px)

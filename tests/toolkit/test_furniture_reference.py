@@ -13,7 +13,8 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from indoortopo import _furniture, synthetic
+from indoortopo.topology import _furniture
+from indoortopo import synthetic
 
 DIRECTIONS = ((0, 1), (1, 0), (1, 1), (1, -1))
 
@@ -162,7 +163,7 @@ def test_candidates_in_any_number_of_bands(plan, limit, chunks):
 
 @pytest.mark.parametrize("kwargs", [dict(furniture=0.8), dict(furniture=0.5, noise=0.5, pillars=0.5), dict()])
 def test_equal_on_office_plans(kwargs):
-    from indoortopo.rooms import segment_rooms
+    from indoortopo.topology.rooms import segment_rooms
 
     free = synthetic.office_floor((120, 160), seed=4, pixel_size=0.1, **kwargs).free
     labels = segment_rooms(free, pixel_size=0.1).labels
@@ -176,7 +177,7 @@ def test_equal_on_office_plans(kwargs):
 
 def test_non_contiguous_inputs():
     free = synthetic.office_floor((120, 160), seed=5, pixel_size=0.1, furniture=0.8).free
-    from indoortopo.rooms import segment_rooms
+    from indoortopo.topology.rooms import segment_rooms
 
     labels = segment_rooms(free, pixel_size=0.1).labels
     _check(np.asfortranarray(labels), np.asfortranarray(free), pixel_size=0.1)

@@ -10,7 +10,7 @@ from affine import Affine
 from indoortopo import io, synthetic
 from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, OutputPathError
-from indoortopo.guidance import (
+from indoortopo.routing.guidance import (
     KINDS,
     guidance_dict,
     guidance_job,
@@ -298,7 +298,7 @@ def _doors_corridor():
     (86, False, "first door on your left")])
 def test_destination_is_the_nth_door(goal_col, east, text):
     from indoortopo import io as tio
-    from indoortopo.guidance import guide
+    from indoortopo.routing.guidance import guide
 
     plan = tio.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
     r = Router(plan)
@@ -329,7 +329,7 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
     import re
 
     from indoortopo import io as tio
-    from indoortopo.guidance import MIN_LENGTH, guide
+    from indoortopo.routing.guidance import MIN_LENGTH, guide
 
     plan = tio.read_floorplan(IPA / f"{name}.png", pixel_size=0.05)
     r = Router(plan)
@@ -367,7 +367,7 @@ def test_random_routes_on_ipa_maps_read_like_directions(name):
 
 def test_waypoints_are_named_and_end_a_step():
     from indoortopo import io as tio
-    from indoortopo.guidance import guide
+    from indoortopo.routing.guidance import guide
 
     plan = tio.floorplan_from_array(_doors_corridor(), pixel_size=0.1)
     r = Router(plan)
@@ -388,7 +388,7 @@ def test_waypoints_are_named_and_end_a_step():
 def test_doors_on_the_other_side_are_not_counted():
     # offices on both sides: walking east the two offices to the north are on the left
     from indoortopo import io as tio
-    from indoortopo.guidance import guide
+    from indoortopo.routing.guidance import guide
 
     free = np.zeros((72, 130), bool)
     free[25:45, 1:128] = True

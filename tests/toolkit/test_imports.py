@@ -21,15 +21,15 @@ LAZY = "# lazy:"
 
 #: Cycles reported, not yet broken: {modules: why}.  Each must still exist (delete it when fixed).
 KNOWN_CYCLES = {
-    frozenset({"indoortopo.rooms", "indoortopo._scans"}):
+    frozenset({"indoortopo.topology.rooms", "indoortopo.topology._scans"}):
         "segment_rooms(scan=True) calls _scans.segment_scan, which calls segment_rooms on the "
         "closed plan (mutual recursion); _scans is being reworked in another step",
 }
 
 #: Modules whose function-level imports are not checked for a reason yet: being edited in other
 #: steps of issue 21 (io, jobs, the kernels and their registry).
-UNCHECKED = ("indoortopo.jobs", "indoortopo.io",
-             "indoortopo._kernels", "indoortopo._scans", "indoortopo._compile")
+UNCHECKED = ("indoortopo.topology.jobs", "indoortopo.io",
+             "indoortopo.topology._kernels", "indoortopo.topology._scans", "indoortopo._compile")
 
 
 def _modules():
@@ -127,10 +127,10 @@ def test_cycle_finder_finds_a_cycle():
 
 def test_graph_reads_function_level_and_relative_imports():
     _, graph = _graph()
-    top = {t for t, _, inner, _ in graph["indoortopo.alternatives"] if not inner}
-    assert {"indoortopo.routing", "indoortopo._alternatives_kernels", "indoortopo.io"} <= top
+    top = {t for t, _, inner, _ in graph["indoortopo.routing.alternatives"] if not inner}
+    assert {"indoortopo.routing", "indoortopo.routing._alternatives_kernels", "indoortopo.io"} <= top
     inner = {t for t, _, inner, _ in graph["indoortopo.building.rooms"] if inner}
-    assert "indoortopo.jobs" in inner  # building_rooms loads the rooms stage on use
+    assert "indoortopo.topology.jobs" in inner  # building_rooms loads the rooms stage on use
     assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.classifier"]}
 
 

@@ -6,12 +6,12 @@ from hypothesis import assume, given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
 from indoortopo import synthetic
-from indoortopo._methods import merge_kernels
+from indoortopo.topology._methods import merge_kernels
 from indoortopo.errors import ArgumentError
 from indoortopo.evaluate import evaluate
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.rooms import METHODS, segment_rooms
-from indoortopo.tree import component_tree
+from indoortopo.topology.pyramid import contraction_pyramid
+from indoortopo.topology.rooms import METHODS, segment_rooms
+from indoortopo.topology.tree import component_tree
 
 
 def two_rooms(door_rows=1):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 
-from indoortopo import _openings, rooms
+from indoortopo.topology import _openings, rooms
 from indoortopo.errors import ArgumentError
 
 PX = 0.05  # metres per pixel: the defaults are in metres
@@ -151,7 +151,7 @@ def test_word_counts_equal_direct_counts(free, data):
 
 def test_openings_and_furniture_are_the_default_in_metres():
     from indoortopo.io import floorplan_from_array
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     free = cubicles()
     both = rooms.segment_rooms(free, pixel_size=PX, openings=True, furniture=True)
@@ -170,7 +170,7 @@ def test_openings_and_furniture_are_the_default_in_metres():
                 max_size=40))
 def test_specks_of_the_cut_plan_come_from_the_plans_components(blobs):
     """The cut plan's specks (merge fills them) equal a fresh search of the cut plan."""
-    from indoortopo import _methods, clean
+    from indoortopo.topology import _methods, clean
 
     free = cubicles()
     for r, c, h, w in blobs:  # specks anywhere, also touching the openings' chords
@@ -185,7 +185,8 @@ def test_specks_of_the_cut_plan_come_from_the_plans_components(blobs):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_specks_of_cut_office_plans_come_from_the_plans_components(seed):
-    from indoortopo import _methods, clean, synthetic
+    from indoortopo.topology import _methods, clean
+    from indoortopo import synthetic
 
     free = synthetic.office_floor((300, 400), seed=seed, furniture=0.6, pillars=1.0, noise=1.0).free
     cut, chords, blocked = _openings.cut_plan(free, pixel_size=PX)

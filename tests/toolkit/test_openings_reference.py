@@ -12,7 +12,8 @@ from hypothesis import given, settings, strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
-from indoortopo import _openings, _runs, synthetic
+from indoortopo.topology import _openings, _runs
+from indoortopo import synthetic
 
 
 def _walls(free, min_pixels):

@@ -12,9 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Point, box
 
-from indoortopo import cli, io, synthetic, vector
+from indoortopo import cli, io, synthetic
+from indoortopo.topology import vector
 from indoortopo.errors import ArgumentError, FormatError, InputFileError, OutputPathError
-from indoortopo.jobs import rooms_job
+from indoortopo.topology.jobs import rooms_job
 from indoortopo import positioning as P
 from indoortopo.positioning.report import report_html, write_report
 from indoortopo.positioning.simulate import count_walls, place_access_points, simulate_survey

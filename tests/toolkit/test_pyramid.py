@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from indoortopo.errors import ArgumentError, FloorplanError
-from indoortopo.pyramid import contraction_pyramid, degree_map, height_map, threshold_components
+from indoortopo.topology.pyramid import contraction_pyramid, degree_map, height_map, threshold_components
 
 from naive import height as naive_height
 
@@ -100,7 +100,7 @@ def test_heights_in_strips_equal_one_pass(shape, blocked, seed, strips):
     # the heights of one sequential pass and of scipy's chessboard transform.
     from scipy import ndimage
 
-    from indoortopo import _kernels
+    from indoortopo.topology import _kernels
 
     free = np.random.default_rng(seed).random(shape) >= blocked
     fp = _kernels.pad(free)
@@ -115,7 +115,7 @@ def test_heights_in_strips_of_one_open_hall():
     # A hall wider than a strip: distances must cross several cuts.
     from scipy import ndimage
 
-    from indoortopo import _kernels
+    from indoortopo.topology import _kernels
 
     free = np.ones((390, 300), dtype=bool)
     free[200, 150] = free[5, 7] = free[389, 20] = False

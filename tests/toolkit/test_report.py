@@ -14,7 +14,7 @@ from affine import Affine
 from indoortopo import io, stats
 from indoortopo.stats import report
 from indoortopo.errors import OutputPathError
-from indoortopo.jobs import rooms_job
+from indoortopo.topology.jobs import rooms_job
 
 from test_stats import CRS, events_in, grid_plan
 

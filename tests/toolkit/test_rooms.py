@@ -6,9 +6,9 @@ from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
 from indoortopo.errors import ArgumentError
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.rooms import rooms_from_basins, segment_rooms
-from indoortopo.tree import component_tree
+from indoortopo.topology.pyramid import contraction_pyramid
+from indoortopo.topology.rooms import rooms_from_basins, segment_rooms
+from indoortopo.topology.tree import component_tree
 
 import naive
 

@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra
 from indoortopo import io, synthetic
 from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, FloorplanError
-from indoortopo.pyramid import contraction_pyramid
+from indoortopo.topology.pyramid import contraction_pyramid
 from indoortopo.routing import (
     Router,
     default_theta,
@@ -524,8 +524,8 @@ def test_cli_one_free_pixel(tmp_path, capsys):
 @pytest.fixture(scope="module")
 def office_tif(tmp_path_factory):
     """A furnished synthetic office in metres (EPSG:25832), its rooms run (gpkg + labels), two points."""
-    from indoortopo.jobs import rooms_job
-    from indoortopo import vector
+    from indoortopo.topology.jobs import rooms_job
+    from indoortopo.topology import vector
 
     syn = synthetic.office_floor((300, 400), seed=4, furniture=0.6)
     t = Affine(0.05, 0, 400000.0, 0, -0.05, 5600000.0)
@@ -554,8 +554,8 @@ def _ids_at(labels, route, seg):
 
 
 def test_every_command_names_the_rooms_of_the_rooms_layer(office_tif):
-    from indoortopo.alternatives import alternatives_job
-    from indoortopo.guidance import guidance_job
+    from indoortopo.routing.alternatives import alternatives_job
+    from indoortopo.routing.guidance import guidance_job
 
     plan, rooms, gpkg, labels_tif, (a, b), _ = office_tif
     lab = rooms.labels
@@ -581,7 +581,7 @@ def test_every_command_names_the_rooms_of_the_rooms_layer(office_tif):
 
 
 def test_rooms_default_follows_the_rooms_command_options(office_tif):
-    from indoortopo.jobs import rooms_job
+    from indoortopo.topology.jobs import rooms_job
 
     plan, rooms, *_ = office_tif
     plain = rooms_job(plan, openings=False, furniture=False).rooms

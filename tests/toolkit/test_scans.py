@@ -8,10 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
 
-from indoortopo import _scans, io, synthetic
+from indoortopo.topology import _scans
+from indoortopo import io, synthetic
 from indoortopo.errors import ArgumentError, FloorplanError
-from indoortopo.jobs import rooms_job
-from indoortopo.rooms import segment_rooms
+from indoortopo.topology.jobs import rooms_job
+from indoortopo.topology.rooms import segment_rooms
 
 from test_io import ROS_IMAGE, ros_map, write_test_raster
 
@@ -415,7 +416,7 @@ def test_narrow_door_marked_and_reported(gap, narrow):
 
 
 def test_narrow_needs_the_pixel_size():
-    from indoortopo import vector
+    from indoortopo.topology import vector
 
     res = rooms_job(three_room_scan(6))
     kw = {"transform": res.plan.transform, "crs": res.plan.crs}

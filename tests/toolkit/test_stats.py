@@ -14,7 +14,7 @@ from shapely.geometry import Point, box
 from indoortopo import cli, io, stats
 from indoortopo.stats import _pysal, autocorrelation
 from indoortopo.errors import ArgumentError, FormatError, InputFileError
-from indoortopo.jobs import rooms_job
+from indoortopo.topology.jobs import rooms_job
 
 esda = _pysal.esda  # esda as the toolkit imports it (quietly)
 CRS = "EPSG:25832"

@@ -7,8 +7,8 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.tree import component_tree
+from indoortopo.topology.pyramid import contraction_pyramid
+from indoortopo.topology.tree import component_tree
 
 import naive
 

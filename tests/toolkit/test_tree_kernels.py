@@ -26,8 +26,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from indoortopo import _kernels, synthetic, tree
-from indoortopo.pyramid import contraction_pyramid
+from indoortopo.topology import _kernels, tree
+from indoortopo import synthetic
+from indoortopo.topology.pyramid import contraction_pyramid
 
 FLAT = 8
 

@@ -4,11 +4,11 @@ from affine import Affine
 from shapely.geometry import Point
 from shapely.ops import unary_union
 
-from indoortopo import vector
-from indoortopo.pyramid import contraction_pyramid
-from indoortopo.rooms import segment_rooms
+from indoortopo.topology import vector
+from indoortopo.topology.pyramid import contraction_pyramid
+from indoortopo.topology.rooms import segment_rooms
 from indoortopo.synthetic import office_floor
-from indoortopo.tree import component_tree
+from indoortopo.topology.tree import component_tree
 
 CRS = "EPSG:25832"
 

@@ -35,7 +35,7 @@ __all__ = ["KERNELS", "GROUPS", "RARE", "COST", "kernel_names", "cold", "estimat
 
 #: Module -> {kernel: argument types (numba's signature syntax)}; C-contiguous is ``::1``.
 KERNELS = {
-    "_kernels": {
+    "topology._kernels": {
         "_chessboard_height": "(uint8[:, ::1], int64, int32[:, ::1])",
         "degree": "(uint8[:, ::1],)",
         "_ascent": "(int32[:, ::1], uint8[::1], int32[::1], int64[::1], int64, int64)",
@@ -56,7 +56,7 @@ KERNELS = {
         "reduce_bbox": "(int64[::1], int64[:, ::1], int64)",
         "_relabel": "(int32[:, :], int32[::1], int32[:, ::1])",
     },
-    "_runs": {
+    "topology._runs": {
         "_count_runs": "(uint8[::1], uint64[::1], int64, int64, boolean, int64[::1])",
         "_fill_runs": "(uint8[::1], uint64[::1], int64, int64, boolean, int64[::1], int64[::1], int64[::1])",
         "_components": "(int64[::1], int64[::1], int64[::1], int64, int64)",
@@ -65,29 +65,29 @@ KERNELS = {
         "_large_at": "(int64[::1], int64[::1], int64[::1], int64[::1], boolean[::1], int64[::1], int64[::1])",
         "_touching": "(int64[::1], int64[::1], int64[::1], int64[::1], int64, int64, int64[::1], int64[::1])",
     },
-    "_openings": {
+    "topology._openings": {
         "_transpose_words": "(uint8[::1], uint64[::1], int64, int64, uint8[::1], uint64[::1], int64)",
         "_find_chords": "(uint8[::1], uint64[::1], int64, int64, int64, int64, int64, int64, float64, float64,"
                         " float64, int64[:, :, ::1], int64[::1], int64, int64)",
         "_shortest": "(int64[:, ::1], int64)",
         "fill_from_neighbours": "(int32[:, ::1], boolean[:, ::1], int64[::1], int64[::1])",
     },
-    "_furniture": {
+    "topology._furniture": {
         "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64, int64, int64)",
         "_pieces": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1], int64, int32[::1], int32[::1],"
                    " int32[::1], int64[::1])",
         "_paint": "(int32[:, :], int32[::1], int32[::1], int32[::1], int64)",
     },
-    "_trace": {
+    "topology._trace": {
         "trace_rings": "(int32[:, ::1], int64, boolean)",
     },
-    "_routing_kernels": {
+    "routing._kernels": {
         "bucket_dijkstra": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, int64, boolean,"
                            " float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
         "reset": "(float64[::1], int32[::1], int64, int64)",
         "trace": "(uint8[::1], int64, int64, int64)",
     },
-    "_alternatives_kernels": {
+    "routing._alternatives_kernels": {
         "search": "(int32[::1], float64[:, ::1], int64, int64, int64, float64, float64, float64, int64,"
                   " boolean, float64[::1], int32[::1], float64[::1], uint8[::1], float64[::1], float64,"
                   " int64, float64[::1], float64[::1], uint8[::1], int32[::1], int32[::1], int32[::1])",
@@ -99,7 +99,7 @@ KERNELS = {
                           " float64[::1])",
         "band_pixels": "(int32[::1], int64, int64[::1], int64, int64, int32[::1], int64)",
     },
-    "_doorways": {
+    "topology._doorways": {
         "door_lines": "(uint8[:, ::1], int32[:, ::1], float64[::1], float64[::1], int64[::1], int64[:, ::1],"
                       " int64, float64[:, :, ::1], int64, int64)",
         "_straighten": "(int32[:, ::1], boolean[:, ::1], int32[:, ::1], float64[:, :, ::1], int32[::1],"
@@ -108,7 +108,7 @@ KERNELS = {
                    " int64[::1])",
         "_borders": "(int32[:, ::1], int64[:, ::1], int64[::1], int64[::1])",
     },
-    "_scans": {
+    "topology._scans": {
         "_angle_sums": "(uint8[:, ::1],)",
         "_row_counts": "(int32[:, ::1],)",
         "_room_stats": "(int32[:, ::1], int32[:, :], int64, int64)",
@@ -117,24 +117,25 @@ KERNELS = {
     },
 }
 
-_ROOMS = ("_kernels", "_runs", "_openings", "_furniture", "_doorways", "_trace")
+_ROOMS = ("topology._kernels", "topology._runs", "topology._openings", "topology._furniture", "topology._doorways",
+          "topology._trace")
 #: The kernels each job needs (a job prepares only these): a module stands for
 #: its kernels except the :data:`RARE` ones, ``module.kernel`` for one kernel.
 #: A plan with unknown space is segmented as a scan (``_scans``, group "scan").
 GROUPS = {
     "rooms": _ROOMS,
-    "scan": _ROOMS + ("_scans", "_kernels.basin_boundaries"),
-    "tree": ("_kernels", "_trace"),
-    "pyramid": ("_kernels", "_trace"),
-    "route": _ROOMS + ("_scans", "_kernels.basin_boundaries", "_routing_kernels"),
-    "alternatives": _ROOMS + ("_scans", "_kernels.basin_boundaries", "_routing_kernels",
-                              "_alternatives_kernels"),
+    "scan": _ROOMS + ("topology._scans", "topology._kernels.basin_boundaries"),
+    "tree": ("topology._kernels", "topology._trace"),
+    "pyramid": ("topology._kernels", "topology._trace"),
+    "route": _ROOMS + ("topology._scans", "topology._kernels.basin_boundaries", "routing._kernels"),
+    "alternatives": _ROOMS + ("topology._scans", "topology._kernels.basin_boundaries", "routing._kernels",
+                              "routing._alternatives_kernels"),
 }
 #: Kernels the jobs call only for an option or a rare case (the degree raster,
 #: the pairs of a band too full for its buffer, the paper method's relabelling):
 #: a job does not prepare them (each compiles on its first use, in a second or
 #: two), ``indoortopo compile`` does.
-RARE = ("_kernels.degree", "_kernels.basin_boundaries", "_kernels._relabel")
+RARE = ("topology._kernels.degree", "topology._kernels.basin_boundaries", "topology._kernels._relabel")
 
 #: Compile time of each kernel in seconds, measured on the project's 2-core
 #: machine (CPU seconds, one kernel after the other in one process, scaled to
@@ -142,22 +143,31 @@ RARE = ("_kernels.degree", "_kernels.basin_boundaries", "_kernels._relabel")
 #: ``indoortopo compile`` prints them); for the estimate a job prints and for
 #: sharing the work between processes.  Kernels not listed count 1 s.
 COST = {
-    "_kernels._chessboard_height": 3.3, "_kernels.degree": 1.1, "_kernels._ascent": 1.4,
-    "_kernels._flat_pixels": 0.2, "_kernels._label_kernels": 1.8, "_kernels._follow_chains": 0.5,
-    "_kernels._basin_tables": 3.2, "_kernels.basin_boundaries": 1.5, "_kernels._gather_pairs": 0.2,
-    "_kernels._merge_tables": 0.2, "_kernels.group_pixels": 0.7, "_kernels.kruskal": 0.4,
-    "_kernels.expand_tree": 0.6, "_kernels.accumulate_tree": 0.9, "_kernels.reduce_bbox": 0.5,
-    "_kernels._relabel": 0.4, "_runs._count_runs": 0.5, "_runs._fill_runs": 0.4, "_runs._components": 0.7,
-    "_runs._small_roots": 0.2, "_runs._paint": 0.5, "_runs._large_at": 0.3, "_runs._touching": 0.2,
-    "_openings._transpose_words": 1.6, "_openings._find_chords": 1.4, "_openings._shortest": 0.4,
-    "_openings.fill_from_neighbours": 0.3, "_furniture._candidates": 2.3, "_furniture._pieces": 0.6,
-    "_furniture._paint": 0.1, "_trace.trace_rings": 3.5, "_routing_kernels.bucket_dijkstra": 0.5,
-    "_routing_kernels.reset": 0.3, "_routing_kernels.trace": 0.1, "_alternatives_kernels.search": 0.7,
-    "_alternatives_kernels.path_cost": 0.3, "_alternatives_kernels.plateaus": 0.5,
-    "_alternatives_kernels.ellipse": 0.1, "_alternatives_kernels.penalised_cost": 0.4,
-    "_alternatives_kernels.band_pixels": 0.7, "_doorways.door_lines": 3.4, "_doorways._straighten": 3.8,
-    "_doorways._border": 0.4, "_doorways._borders": 0.2, "_scans._angle_sums": 1.7, "_scans._row_counts": 0.8,
-    "_scans._room_stats": 2.7,
+    "topology._kernels._chessboard_height": 3.3, "topology._kernels.degree": 1.1, "topology._kernels._ascent": 1.4,
+    "topology._kernels._flat_pixels": 0.2, "topology._kernels._label_kernels": 1.8,
+    "topology._kernels._follow_chains": 0.5,
+    "topology._kernels._basin_tables": 3.2, "topology._kernels.basin_boundaries": 1.5,
+    "topology._kernels._gather_pairs": 0.2,
+    "topology._kernels._merge_tables": 0.2, "topology._kernels.group_pixels": 0.7, "topology._kernels.kruskal": 0.4,
+    "topology._kernels.expand_tree": 0.6, "topology._kernels.accumulate_tree": 0.9,
+    "topology._kernels.reduce_bbox": 0.5,
+    "topology._kernels._relabel": 0.4, "topology._runs._count_runs": 0.5, "topology._runs._fill_runs": 0.4,
+    "topology._runs._components": 0.7,
+    "topology._runs._small_roots": 0.2, "topology._runs._paint": 0.5, "topology._runs._large_at": 0.3,
+    "topology._runs._touching": 0.2,
+    "topology._openings._transpose_words": 1.6, "topology._openings._find_chords": 1.4,
+    "topology._openings._shortest": 0.4,
+    "topology._openings.fill_from_neighbours": 0.3, "topology._furniture._candidates": 2.3,
+    "topology._furniture._pieces": 0.6,
+    "topology._furniture._paint": 0.1, "topology._trace.trace_rings": 3.5, "routing._kernels.bucket_dijkstra": 0.5,
+    "routing._kernels.reset": 0.3, "routing._kernels.trace": 0.1, "routing._alternatives_kernels.search": 0.7,
+    "routing._alternatives_kernels.path_cost": 0.3, "routing._alternatives_kernels.plateaus": 0.5,
+    "routing._alternatives_kernels.ellipse": 0.1, "routing._alternatives_kernels.penalised_cost": 0.4,
+    "routing._alternatives_kernels.band_pixels": 0.7, "topology._doorways.door_lines": 3.4,
+    "topology._doorways._straighten": 3.8,
+    "topology._doorways._border": 0.4, "topology._doorways._borders": 0.2, "topology._scans._angle_sums": 1.7,
+    "topology._scans._row_counts": 0.8,
+    "topology._scans._room_stats": 2.7,
 }
 
 #: What a job says before it compiles.
@@ -174,7 +184,7 @@ def kernel_names(groups=None):
     chosen = set()
     for g in groups:
         for entry in GROUPS[g]:
-            module, _, kernel = entry.partition(".")
+            module, kernel = (entry, "") if entry in KERNELS else entry.rsplit(".", 1)
             chosen.update([entry] if kernel else [f"{module}.{k}" for k in KERNELS[module]
                                                  if f"{module}.{k}" not in RARE])
     return [n for n in kernel_names() if n in chosen]
@@ -182,19 +192,19 @@ def kernel_names(groups=None):
 
 def _dispatcher(name):
     import importlib
-    module, kernel = name.split(".")
+    module, kernel = name.rsplit(".", 1)
     return getattr(importlib.import_module(f"{__package__}.{module}"), kernel)
 
 
 def _argtypes(name):
     from numba.core import sigutils
-    module, kernel = name.split(".")
+    module, kernel = name.rsplit(".", 1)
     return tuple(sigutils.normalize_signature(KERNELS[module][kernel])[0])
 
 
 def cache_dir():
     """The folder numba keeps the compiled kernels in (for messages)."""
-    return Path(_dispatcher("_kernels._ascent")._cache.cache_path)
+    return Path(_dispatcher("topology._kernels._ascent")._cache.cache_path)
 
 
 def _is_warm(name):

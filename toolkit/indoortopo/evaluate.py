@@ -247,7 +247,7 @@ def evaluate(predicted, truth, *, min_size=100):
     ----------
     predicted : array_like of int, shape (rows, cols), or Rooms
         Segment label of every pixel, 0 = not a room (a
-        :class:`~indoortopo.rooms.Rooms` result gives its ``labels``).
+        :class:`~indoortopo.topology.rooms.Rooms` result gives its ``labels``).
     truth : array_like of int, shape (rows, cols)
         Ground-truth room label of every pixel, 0 = not a room.
     min_size : int, default 100

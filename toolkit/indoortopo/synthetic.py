@@ -64,7 +64,7 @@ class SyntheticPlan:
     door_lines : numpy.ndarray of float64, shape (d, 2, 2)
         The true door line of each door: two (row, col) points in continuous
         pixel coordinates (pixel ``(r, c)`` covers ``[r, r + 1) x [c, c + 1)``,
-        as :attr:`indoortopo.rooms.Doors.ends`), from one wall end of the
+        as :attr:`indoortopo.topology.rooms.Doors.ends`), from one wall end of the
         opening straight across to the other, halfway through the wall.
         Its length is the door's width in pixels.
     pixel_size : float

@@ -98,7 +98,7 @@ class AlternativesAlgorithm(RouteInputs):
         self.addOutput(QgsProcessingOutputNumber(self.COUNT, "Routes found"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.alternatives import alternatives_job
+        from indoortopo.routing.alternatives import alternatives_job
 
         start, goal, weighting = self.routeInputs(parameters, context, plan)
 

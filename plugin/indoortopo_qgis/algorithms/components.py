@@ -35,7 +35,7 @@ class ComponentsAlgorithm(IndoorTopoAlgorithm):
         self.addOutput(QgsProcessingOutputNumber(self.COUNT, "Number of components"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.jobs import pyramid_job
+        from indoortopo.topology.jobs import pyramid_job
 
         tau = self.parameterAsInt(parameters, self.TAU, context)
         result = pyramid_job(plan, tau=tau, progress=progress)

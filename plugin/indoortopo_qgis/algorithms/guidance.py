@@ -62,7 +62,7 @@ class GuidanceAlgorithm(RouteInputs):
         self.addOutput(QgsProcessingOutputNumber(self.LENGTH, "Route length (map units)"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.guidance import guidance_job
+        from indoortopo.routing.guidance import guidance_job
 
         start, goal, weighting = self.routeInputs(parameters, context, plan)
         n = self.parameterAsInt(parameters, self.MAX_INSTRUCTIONS, context)
@@ -74,7 +74,7 @@ class GuidanceAlgorithm(RouteInputs):
                             progress=progress)
 
     def writeOutputs(self, result, parameters, context, feedback):  # noqa: N802
-        from indoortopo.guidance import write_map
+        from indoortopo.routing.guidance import write_map
 
         from .. import adapter
 

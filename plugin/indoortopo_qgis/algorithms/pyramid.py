@@ -31,7 +31,7 @@ class PyramidAlgorithm(IndoorTopoAlgorithm):
         self.addOutput(QgsProcessingOutputNumber(self.LEVELS, "Number of layers"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.jobs import pyramid_job
+        from indoortopo.topology.jobs import pyramid_job
 
         return pyramid_job(plan, progress=progress)
 

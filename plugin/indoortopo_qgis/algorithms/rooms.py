@@ -59,7 +59,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
     #: Map kinds offered (rooms_job scan=): auto, scan, drawing.
     KINDS = (("auto", None), ("scan", True), ("drawing", False))
 
-    #: Room methods offered (indoortopo.rooms.METHODS), the default first.
+    #: Room methods offered (indoortopo.topology.rooms.METHODS), the default first.
     METHODS = ("merge", "paper")
 
     def initOutputs(self):  # noqa: N802
@@ -90,7 +90,7 @@ class RoomsAlgorithm(IndoorTopoAlgorithm):
         self.addOutput(QgsProcessingOutputNumber(self.DOOR_COUNT, "Number of doors"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.jobs import rooms_job
+        from indoortopo.topology.jobs import rooms_job
 
         method = self.METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
         # checked = where it applies (merge method, plan in metres), as the toolkit's default

@@ -42,7 +42,7 @@ class TreeAlgorithm(IndoorTopoAlgorithm):
         self.addOutput(QgsProcessingOutputNumber(self.NODE_COUNT, "Number of tree nodes"))
 
     def runJob(self, plan, parameters, context, progress):  # noqa: N802
-        from indoortopo.jobs import tree_job
+        from indoortopo.topology.jobs import tree_job
 
         result = tree_job(plan, progress=progress)
         result.tree_layers  # noqa: B018 - vectorise inside the job

@@ -30,7 +30,7 @@ def estimate_memory(plan):
     >>> estimate_memory("no-such-plan.tif") is None
     True
     """
-    from ..jobs import BYTES_PER_PIXEL  # lazy: jobs loads the rooms stage's numba kernels
+    from ..topology.jobs import BYTES_PER_PIXEL  # lazy: jobs loads the rooms stage's numba kernels
     path = plan.path if isinstance(plan, PlanSpec) else os.fspath(plan)
     if _is_url(path):
         return None

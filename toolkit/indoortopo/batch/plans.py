@@ -43,7 +43,7 @@ class PlanSpec:
     pixel_size, band, free_threshold, invert
         Reading options, as for :func:`indoortopo.io.read_floorplan`.
     method : str
-        Room method (:data:`indoortopo.rooms.METHODS`).
+        Room method (:data:`indoortopo.topology.rooms.METHODS`).
     events : str or None
         Point layer of events for the hotspots job.
     events_layer : str or None
@@ -153,7 +153,7 @@ def _spec(row, base, defaults, where):
         plan_id = _slug("_".join(parts) if parts else stem)
     invert = _as_bool(merged.get("invert"), "invert", where)
     method = "merge" if io.blank_cell(merged.get("method")) else str(merged["method"]).strip()
-    from ..rooms import METHODS  # lazy: rooms loads its numba kernels; reading a manifest does not need them
+    from ..topology.rooms import METHODS  # lazy: rooms loads its numba kernels; reading a manifest does not need them
     if method not in METHODS:
         raise ArgumentError(f"{where}: method must be one of {', '.join(map(repr, METHODS))}, "
                             f"got {io.short_repr(method)}")

@@ -216,7 +216,7 @@ def run_batch(plans, output, *, scheduler=None, workers=None, memory_limit=None,
 def _run_on(client, out, todo, outcomes, hot_opts, numba_threads, progress, notes, n_before, n_total,
             remote, dashboard):
     from distributed import as_completed
-    from ..jobs import BYTES_PER_PIXEL  # lazy: jobs loads the rooms stage's numba kernels
+    from ..topology.jobs import BYTES_PER_PIXEL  # lazy: jobs loads the rooms stage's numba kernels
 
     capacity = _worker_capacity(client)
     measured = _worker_baselines(client, numba_threads)

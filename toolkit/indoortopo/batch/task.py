@@ -67,7 +67,7 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
     tmp = None
     notes = ()
     try:
-        from .. import jobs  # lazy: jobs loads the rooms stage's numba kernels; only a plan's task needs them
+        from ..topology import jobs  # lazy: jobs loads the rooms stage's numba kernels; only a plan's task needs them
         path = spec.path
         if spec.is_url:
             tmp = tempfile.mkdtemp(prefix="indoortopo-batch-")
@@ -125,7 +125,7 @@ def _process_plan(spec, out, checksum, events_checksum, options, hotspot_options
 def _warm_up(numba_threads=1):
     """Compile the numba kernels of a worker on a tiny plan (before timing)."""
     _numba_threads(numba_threads)
-    from ..jobs import rooms_job  # lazy: jobs loads the rooms stage's numba kernels; only workers need them
+    from ..topology.jobs import rooms_job  # lazy: jobs loads the rooms stage's numba kernels; only workers need them
     _compile.prepare("scan", Progress(None), processes=1)  # in this worker: no processes of its own
     free = np.zeros((7, 13), bool)
     free[1:6, 1:6] = free[1:6, 7:12] = True

@@ -3,7 +3,7 @@
 A building offers two kinds of real alternatives: other *connectors* (the
 stairs at the west end, the elevator at the east end, or a change of
 elevator on an intermediate floor), and on one floor other *corridors*
-(the single-floor alternatives of :mod:`indoortopo.alternatives`).
+(the single-floor alternatives of :mod:`indoortopo.routing.alternatives`).
 :func:`indoortopo.building.building_alternatives` combines both.
 
 Candidates
@@ -23,7 +23,7 @@ Candidates
 2. **Floor legs** (unless ``method="connectors"``).  For the route of each
    of the (at most ``k``) cheapest connector sequences, every floor leg is
    replaced in turn by each single-floor alternative between the leg's ends
-   (:func:`indoortopo.alternatives.alternatives` on that floor's router,
+   (:func:`indoortopo.routing.alternatives.alternatives` on that floor's router,
    with ``method``, ``distinct``, ``max_stretch`` and ``max_sharing``); one
    leg is varied at a time.
 
@@ -38,7 +38,7 @@ Two building routes are *distinct* when
   of the other route, and is not the same pixel path.  ``max_sharing``
   defaults to :data:`MAX_SHARING`, the single-floor default (0.8, Abraham et
   al.'s admissibility threshold); the shared length is counted in pixel
-  steps, as in :mod:`indoortopo.alternatives`.
+  steps, as in :mod:`indoortopo.routing.alternatives`.
 
 Candidates are taken greedily by cost: a candidate is kept when it is
 distinct from every route kept so far, until ``k`` routes are kept.
@@ -57,7 +57,7 @@ import numpy as np
 
 from .. import _validate
 from .route import _at, Leg, route_legs_layer
-from ..alternatives import _count, _fraction, alternatives, METHODS as FLOOR_METHODS, parse_distinct
+from ..routing.alternatives import _count, _fraction, alternatives, METHODS as FLOOR_METHODS, parse_distinct
 from ..errors import ArgumentError
 
 __all__ = ["BuildingAlternative", "BuildingAlternatives", "ALTERNATIVE_METHODS", "MAX_SHARING",
@@ -70,7 +70,7 @@ _FLOOR_DEFAULTS = inspect.signature(alternatives).parameters
 
 MAX_SHARING = float(_FLOOR_DEFAULTS["max_sharing"].default)
 """Default largest share of a floor leg's length shared with the same leg of a kept route (0.8,
-the default ``max_sharing`` of :func:`indoortopo.alternatives.alternatives`)."""
+the default ``max_sharing`` of :func:`indoortopo.routing.alternatives.alternatives`)."""
 
 _MAX_STRETCH = _FLOOR_DEFAULTS["max_stretch"].default
 _MAX_EXPANSIONS = 20000  # partial paths the connector-sequence search pops at most
@@ -94,7 +94,7 @@ class BuildingAlternative:
         connector sequence.
     leg_rank : int
         Rank of that single-floor alternative (its
-        :attr:`~indoortopo.alternatives.Alternative.rank`, >= 2); 0 when
+        :attr:`~indoortopo.routing.alternatives.Alternative.rank`, >= 2); 0 when
         ``leg`` is -1.
     cost_ratio : float
         Cost / cost of the shortest route.
@@ -298,7 +298,7 @@ class _Cand:
 
 
 def _leg_edges(br, leg):
-    """(edge keys, step lengths, pixels) of a leg's pixel steps (keys as in indoortopo.alternatives)."""
+    """(edge keys, step lengths, pixels) of a leg's pixel steps (keys as in indoortopo.routing.alternatives)."""
     if leg.route is None:
         return np.empty(0, np.int64), np.empty(0, np.float64), None
     r = br.router(leg.floor)

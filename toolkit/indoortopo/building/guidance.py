@@ -2,7 +2,7 @@
 
 A :class:`~indoortopo.building.BuildingRoute` is a sequence of floor legs
 joined by connector rides.  :func:`indoortopo.building.guide_building` describes every leg with
-the single-floor guidance of :func:`indoortopo.guidance.guide` and every
+the single-floor guidance of :func:`indoortopo.routing.guidance.guide` and every
 floor change with an instruction of its own ("Take the stairs S1 up to
 level 1.").
 
@@ -21,14 +21,14 @@ at most ``N`` plus the number of floor changes of the route.
 
 from dataclasses import dataclass, field
 
-from ..guidance import guide, Instruction
+from ..routing.guidance import guide, Instruction
 
 __all__ = ["BuildingInstruction", "BuildingGuidance", "guide_route"]
 
 
 @dataclass(frozen=True)
 class BuildingInstruction(Instruction):
-    """One step of a building route's guidance: an :class:`~indoortopo.guidance.Instruction`
+    """One step of a building route's guidance: an :class:`~indoortopo.routing.guidance.Instruction`
     with its floor.
 
     Attributes

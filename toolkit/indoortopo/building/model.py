@@ -9,7 +9,7 @@ from shapely.geometry import Point, Polygon
 from . import _align
 from ..errors import ArgumentError, FloorplanError
 from ..io import Floorplan
-from ..vector import pixel_to_map
+from ..topology.vector import pixel_to_map
 
 
 CONNECTOR_KINDS = ("stairs", "elevator", "ramp")

@@ -7,7 +7,7 @@ from shapely.geometry import LineString, Point
 
 from .. import _validate
 from ..errors import ArgumentError
-from ..vector import layer_frame, local_crs, pixel_to_map
+from ..topology.vector import layer_frame, local_crs, pixel_to_map
 from .model import Building
 
 
@@ -61,7 +61,7 @@ class BuildingRooms:
     ----------
     building : Building
     floors : dict
-        Floor id -> :class:`~indoortopo.jobs.RoomsResult`.
+        Floor id -> :class:`~indoortopo.topology.jobs.RoomsResult`.
     vertical : list of dict
         Vertical adjacency edges: connector, kind, floor_a, room_a, floor_b,
         room_b, metres (walking equivalent), step_free.
@@ -88,7 +88,7 @@ def building_rooms(building, *, method="merge", progress=None):
     ----------
     building : Building
     method : str
-        Room method, as for :func:`indoortopo.jobs.rooms_job`.
+        Room method, as for :func:`indoortopo.topology.jobs.rooms_job`.
     progress : callable, optional
 
     Returns
@@ -103,7 +103,7 @@ def building_rooms(building, *, method="merge", progress=None):
     """
     import pandas as pd
 
-    from ..jobs import rooms_job  # lazy: jobs loads the rooms stage's numba kernels; only rooms need it
+    from ..topology.jobs import rooms_job  # lazy: jobs loads the rooms stage's numba kernels; only rooms need it
     if not isinstance(building, Building):
         raise ArgumentError(f"building must be an indoortopo.building.Building, got {type(building).__name__}")
     prog = _validate.Progress(progress)

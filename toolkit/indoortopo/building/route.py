@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from shapely.geometry import LineString
 
-from ..vector import layer_frame
+from ..topology.vector import layer_frame
 
 __all__ = ["Leg", "Transfer", "BuildingRoute", "route_legs_layer"]
 

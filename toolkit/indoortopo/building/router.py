@@ -11,8 +11,8 @@ from .alternatives import _MAX_STRETCH, alternatives_for, MAX_SHARING
 from .route import _at, BuildingRoute, Leg, Transfer
 from .guidance import guide_route
 from ..errors import ArgumentError
-from ..routing import Router, WEIGHTINGS
-from ..vector import pixel_to_map
+from ..routing.router import Router, WEIGHTINGS
+from ..topology.vector import pixel_to_map
 from .model import Building, STAIRS_PENALTY
 from .rooms import _map_units_per_metre
 
@@ -400,10 +400,10 @@ def building_alternatives(building, start, goal, *, k=3, method="penalty-topolog
     method : {"penalty-topology", "penalty", "plateau", "plateau-height", "connectors"}
         ``"connectors"``: only routes through other connectors; otherwise
         also floor legs replaced by single-floor alternatives found with
-        this method of :func:`indoortopo.alternatives.alternatives`.
+        this method of :func:`indoortopo.routing.alternatives.alternatives`.
     distinct : str
         Single-floor selection rule of the floor legs (``"rooms"``,
-        ``"components:TAU"``, ...; see :func:`~indoortopo.alternatives.alternatives`).
+        ``"components:TAU"``, ...; see :func:`~indoortopo.routing.alternatives.alternatives`).
     max_stretch : float or None
         Largest length of a replaced leg / the leg's optimal length (the
         single-floor default, 1.25).

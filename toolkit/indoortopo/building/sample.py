@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import synthetic
-from ..pyramid import contraction_pyramid
+from ..topology.pyramid import contraction_pyramid
 
 __all__ = ["SampleBuilding", "sample_building", "second_floor", "building_path",
            "FLOOR2_SEED", "STOREY"]

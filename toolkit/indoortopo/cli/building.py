@@ -163,7 +163,7 @@ def run_validate(args, progress):
 def run_rooms(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
     from ..building import building_rooms, load_building  # lazy: start-up: the command's work, not its parser
-    from ..rooms import METHODS  # lazy: start-up: the command's work, not its parser
+    from ..topology.rooms import METHODS  # lazy: start-up: the command's work, not its parser
     from .._validate import choice  # lazy: start-up: the command's work, not its parser
     choice(args.method, tuple(METHODS), "--method")
     io.check_output_path(args.output, "vector")
@@ -214,7 +214,7 @@ def run_route(args, progress):
 def _run_alternatives(args, progress, start, goal, via):
     from .. import io  # lazy: start-up: the command's work, not its parser
     from .._validate import Progress  # lazy: start-up: the command's work, not its parser
-    from ..alternatives import parse_distinct  # lazy: start-up: the command's work, not its parser
+    from ..routing.alternatives import parse_distinct  # lazy: start-up: the command's work, not its parser
     from ..building import BuildingRouter, building_alternatives_layer, connector_layer, load_building  # lazy: start-up: the command's work, not its parser
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}; "

@@ -63,7 +63,7 @@ def add_arguments(p):
 
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..guidance import _map_format, guidance_dict, guidance_job, render_map  # lazy: start-up: the command's work, not its parser
+    from ..routing.guidance import _map_format, guidance_dict, guidance_job, render_map  # lazy: start-up: the command's work, not its parser
 
     start, goal, via = options.points(args)
     if args.max_instructions < 1:

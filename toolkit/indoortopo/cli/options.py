@@ -160,7 +160,7 @@ def read_plan(args):
 
 def raster_crs(plan):
     """The CRS of the rasters written beside the layers: the plan's, or the same local frame."""
-    from ..vector import local_crs  # lazy: start-up: read when the option is used, not to parse
+    from ..topology.vector import local_crs  # lazy: start-up: read when the option is used, not to parse
     return local_crs(plan.crs, plan.transform)
 
 
@@ -239,7 +239,7 @@ def room_options(p):
 
 def rooms(args):
     """``(rooms, room_options)`` for the jobs from the options of :func:`room_options`."""
-    from .._room_input import Named  # lazy: start-up: read when the option is used, not to parse
+    from ..routing._room_input import Named  # lazy: start-up: read when the option is used, not to parse
 
     if args.rooms and args.labels:
         raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")

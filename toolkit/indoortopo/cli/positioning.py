@@ -43,7 +43,7 @@ def _read_fp(args):
 
 def _simulate(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..jobs import rooms_job  # lazy: start-up: the command's work, not its parser
+    from ..topology.jobs import rooms_job  # lazy: start-up: the command's work, not its parser
     from ..positioning.simulate import simulate_survey  # lazy: start-up: the command's work, not its parser
     io.check_output_path(args.output, "vector")
     if args.rooms_output:

@@ -24,7 +24,7 @@ def add_arguments(p):
 
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..jobs import pyramid_job  # lazy: start-up: the command's work, not its parser
+    from ..topology.jobs import pyramid_job  # lazy: start-up: the command's work, not its parser
     if (args.tau is None) != (args.components is None):
         raise ArgumentError("--tau and --components go together: give both or neither")
     io.check_output_path(args.output, "raster")

@@ -54,8 +54,8 @@ def add_arguments(p):
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
     from .._validate import choice  # lazy: start-up: the command's work, not its parser
-    from ..jobs import rooms_job  # lazy: start-up: the command's work, not its parser
-    from ..rooms import METHODS  # lazy: start-up: the command's work, not its parser
+    from ..topology.jobs import rooms_job  # lazy: start-up: the command's work, not its parser
+    from ..topology.rooms import METHODS  # lazy: start-up: the command's work, not its parser
     choice(args.method, tuple(METHODS), "--method")
     io.check_output_path(args.output, "vector")
     rasters = {k: getattr(args, k) for k in ("labels", "height", "degree") if getattr(args, k)}

@@ -94,7 +94,7 @@ def add_arguments(p):
 
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..routing import profile_csv, route_job, write_profile_png  # lazy: start-up: the command's work, not its parser
+    from ..routing.router import profile_csv, route_job, write_profile_png  # lazy: start-up: the command's work, not its parser
 
     start, goal, via = options.points(args)
     if args.alternatives is not None:
@@ -135,7 +135,7 @@ def run(args, progress):
 
 def _run_alternatives(args, progress, start, goal, via):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..alternatives import alternatives_job, parse_distinct  # lazy: start-up: the command's work, not its parser
+    from ..routing.alternatives import alternatives_job, parse_distinct  # lazy: start-up: the command's work, not its parser
 
     if args.alternatives < 1:
         raise ArgumentError(f"--alternatives must be at least 1, got {args.alternatives}")

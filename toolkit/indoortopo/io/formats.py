@@ -432,7 +432,7 @@ def read_joblib(path, *, what="model file"):
 
 
 def write_graph(path, graph):
-    """Write a graph (e.g. a :class:`~indoortopo.tree.ComponentTree`) as JSON or GraphML.
+    """Write a graph (e.g. a :class:`~indoortopo.topology.tree.ComponentTree`) as JSON or GraphML.
 
     The suffix decides: ``.json`` writes ``graph.to_dict()``, ``.graphml``
     writes ``graph.to_graphml()``.  Atomic like every writer here.

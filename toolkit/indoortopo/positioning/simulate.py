@@ -44,7 +44,7 @@ from shapely.geometry import Point
 from .._validate import Progress, coord
 from ..errors import ArgumentError
 from ..io import Floorplan
-from ..vector import local_crs, pixel_to_map
+from ..topology.vector import local_crs, pixel_to_map
 from .classifier import Fingerprints
 
 __all__ = ["SimulatedSurvey", "simulate_survey", "count_walls", "place_access_points"]
@@ -118,7 +118,7 @@ class SimulatedSurvey:
         ``ap_id``, ``room_id`` and point geometry.
     walls : ndarray of int64, shape (n, m)
         Walls between each point and each access point.
-    rooms : indoortopo.rooms.Rooms
+    rooms : indoortopo.topology.rooms.Rooms
         The segmentation the survey walked through (same ids as
         ``indoortopo rooms`` gives for the plan).
     plan : Floorplan
@@ -144,7 +144,7 @@ def place_access_points(rooms, *, n=None, rooms_per_ap=2, seed=0):
 
     Parameters
     ----------
-    rooms : indoortopo.rooms.Rooms
+    rooms : indoortopo.topology.rooms.Rooms
     n : int, optional
         Number of access points (default ``ceil(rooms / rooms_per_ap)``).
     rooms_per_ap : int
@@ -286,7 +286,7 @@ def simulate_survey(plan, *, rooms=None, access_points=None, n_access_points=Non
     plan : Floorplan
         Walkable raster; distances are in its map units (use a metric plan).
     rooms : Rooms or RoomsResult, optional
-        Segmentation to walk through (default: :func:`indoortopo.jobs.rooms_job`).
+        Segmentation to walk through (default: :func:`indoortopo.topology.jobs.rooms_job`).
     access_points : array_like (k, 2) of map (x, y), or point GeoDataFrame, optional
         Access point positions.  Default: one at the representative point of
         rooms chosen by :func:`place_access_points`.
@@ -318,7 +318,7 @@ def simulate_survey(plan, *, rooms=None, access_points=None, n_access_points=Non
     -------
     SimulatedSurvey
     """
-    from ..jobs import RoomsResult, rooms_job  # lazy: jobs loads the rooms stage; only without rooms given
+    from ..topology.jobs import RoomsResult, rooms_job  # lazy: jobs loads the rooms stage; only without rooms given
     if not isinstance(plan, Floorplan):
         raise ArgumentError(f"plan must be an indoortopo.io.Floorplan (read_floorplan or "
                             f"floorplan_from_array), got {type(plan).__name__}")

@@ -106,7 +106,7 @@ def hotspots(rooms, events=None, *, field=None, weight=None, per_area=False, wei
     ----------
     rooms : geopandas.GeoDataFrame or Mapping
         Room polygons, or the dict of room layers (``rooms``, ``adjacency``,
-        ``doors``) as :func:`indoortopo.vector.room_layers` and
+        ``doors``) as :func:`indoortopo.topology.vector.room_layers` and
         :func:`read_room_layers` give it.
     events, field, weight, per_area
         The values, as for :func:`room_values`.

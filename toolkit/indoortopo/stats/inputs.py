@@ -99,7 +99,7 @@ def _rooms_frame(rooms):
     if isinstance(rooms, Mapping):
         if "rooms" not in rooms or rooms["rooms"] is None:
             raise ArgumentError("rooms is a mapping without a 'rooms' layer; pass the room "
-                                "GeoDataFrame or the dict of indoortopo.vector.room_layers")
+                                "GeoDataFrame or the dict of indoortopo.topology.vector.room_layers")
         return rooms["rooms"], rooms.get("adjacency"), rooms.get("doors")
     return rooms, None, None
 

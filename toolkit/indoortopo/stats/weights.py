@@ -184,7 +184,7 @@ def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, tr
     rooms : geopandas.GeoDataFrame or Mapping
         Room polygons with an integer ``id_field`` (default ``room_id``; rows
         are numbered 1..n when the layer has no ``room_id``), or the dict of
-        :func:`indoortopo.vector.room_layers` / :func:`read_room_layers`
+        :func:`indoortopo.topology.vector.room_layers` / :func:`read_room_layers`
         (whose ``adjacency`` is then used for ``doors``).
     method : {"doors", "walls", "knn"}
         ``doors``: rooms joined through at least one door (the adjacency's
@@ -192,7 +192,7 @@ def room_weights(rooms, *, method="doors", adjacency=None, distance=0.5, k=4, tr
         ``distance`` map units apart (i.e. they share a wall of at most that
         thickness).  ``knn``: the ``k`` rooms with the nearest centroids (not
         symmetric).
-    adjacency : GeoDataFrame, DataFrame or indoortopo.rooms.Rooms, optional
+    adjacency : GeoDataFrame, DataFrame or indoortopo.topology.rooms.Rooms, optional
         The door adjacency for ``doors`` (fields ``room_a``, ``room_b``).
     distance : float
         Largest gap between two rooms' polygons for ``walls``, map units

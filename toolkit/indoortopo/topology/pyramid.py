@@ -13,7 +13,8 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from . import _kernels, _validate
+from . import _kernels
+from .. import _validate
 
 __all__ = ["Pyramid", "Components", "contraction_pyramid", "height_map", "degree_map",
            "threshold_components"]

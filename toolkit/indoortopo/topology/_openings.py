@@ -6,7 +6,7 @@ cubicle, or a room whose door is as wide as the corridor it opens onto.  A
 person draws the room's edge from one wall end to the other.  This module
 finds such *chords* and narrows them to a quarter of their width with
 virtual wall pixels, so that segmenting the cut plan gives the room its own
-kernel and the opening becomes a door (:func:`indoortopo.rooms.segment_rooms`
+kernel and the opening becomes a door (:func:`indoortopo.topology.rooms.segment_rooms`
 with ``openings=True``).
 
 A chord is a run of free pixels along a row (or a column) whose two ends
@@ -320,7 +320,7 @@ def cut_plan(free, *, pixel_size, min_width_m=MIN_WIDTH_M, max_width_m=MAX_WIDTH
     -------
     cut, chords
         As :func:`cut_openings`.
-    blocked : indoortopo._runs.Components
+    blocked : indoortopo.topology._runs.Components
         The 8-connected components of the blocked pixels of ``free``.
     """
     lmin = max(2, int(round(min_width_m / pixel_size)))

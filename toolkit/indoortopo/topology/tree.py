@@ -23,7 +23,7 @@ __all__ = ["ComponentTree", "component_tree"]
 
 @dataclass(frozen=True, eq=False)
 class ComponentTree:
-    """Component tree of a :class:`~indoortopo.pyramid.Pyramid`.
+    """Component tree of a :class:`~indoortopo.topology.pyramid.Pyramid`.
 
     Node arrays have one entry per component of every layer (``n`` nodes);
     kernel arrays one entry per kernel (``k`` kernels).  Kernel ``j`` is the
@@ -193,7 +193,7 @@ def component_tree(pyramid):
     layer 0.
 
     >>> import numpy as np
-    >>> from indoortopo.pyramid import contraction_pyramid
+    >>> from indoortopo.topology.pyramid import contraction_pyramid
     >>> free = np.zeros((7, 13), dtype=bool)
     >>> free[1:6, 1:6] = free[1:6, 7:12] = True
     >>> free[3, 6] = True

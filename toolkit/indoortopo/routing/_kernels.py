@@ -4,7 +4,7 @@ The graph is the 8-connected grid of free pixels, stored like the other
 kernels on a *padded* C-contiguous height array (a ring of blocked pixels,
 height 0, around the plan), so neighbour access needs no bounds check.  Flat
 indices are indices into the padded array.  Direction codes 0..7 are N, NE,
-E, SE, S, SW, W, NW (as in :mod:`indoortopo._kernels`); odd codes are
+E, SE, S, SW, W, NW (as in :mod:`indoortopo.topology._kernels`); odd codes are
 diagonal steps.
 
 The search is an *exact bucket Dijkstra* (Dial 1969 with real weights): the

@@ -13,8 +13,9 @@ a new one; the input is not changed.
 
 import numpy as np
 
-from . import _runs, _validate
-from .errors import ArgumentError
+from . import _runs
+from .. import _validate
+from ..errors import ArgumentError
 
 __all__ = ["remove_specks", "close_gaps", "clean_free", "SPECK_AREA_M2", "GAP_WIDTH_M"]
 

@@ -1,7 +1,7 @@
-"""Room methods that group kernels into rooms (behind :data:`indoortopo.rooms.METHODS`).
+"""Room methods that group kernels into rooms (behind :data:`indoortopo.topology.rooms.METHODS`).
 
 Every method is ``f(pyramid, tree, **options) -> room index of every kernel``;
-:func:`indoortopo.rooms.rooms_from_basins` turns that into rooms and doors.
+:func:`indoortopo.topology.rooms.rooms_from_basins` turns that into rooms and doors.
 The paper's method makes every kernel a room.  On real plans many kernels are
 not rooms: the chessboard height of a slanted room has a staircase of
 one-layer ridges, a corridor has a kernel at every widening, and furniture
@@ -16,7 +16,7 @@ import heapq
 import numpy as np
 
 from . import clean
-from .errors import ArgumentError
+from ..errors import ArgumentError
 from .pyramid import contraction_pyramid
 from .tree import component_tree
 
@@ -193,7 +193,7 @@ def merge_kernels(pyramid, tree, *, persistence=PERSISTENCE, saddle_low=SADDLE_L
         Before grouping, treat blocked specks as free: blocked components of
         at most this many square metres that do not touch the image edge
         (chairs, pillars, sensor speckle; see
-        :func:`indoortopo.clean.remove_specks`).  The room labels stay on the
+        :func:`indoortopo.topology.clean.remove_specks`).  The room labels stay on the
         plan's free pixels.  ``None`` or 0 turns it off.
     _specks : ndarray of bool, shape (rows, cols), optional
         Those specks, when the caller has them already (see
@@ -248,7 +248,7 @@ def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
 
     Parameters
     ----------
-    blocked : indoortopo._runs.Components
+    blocked : indoortopo.topology._runs.Components
         The blocked components of the plan before the cut.
     rr, cc : ndarray of int64, shape (m,)
         The virtual wall pixels: free in the plan, blocked in the cut plan.
@@ -263,7 +263,7 @@ def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
     Notes
     -----
     Each piece of virtual wall touches the wall at an end of its chord (see
-    :mod:`indoortopo._openings`), so in the cut plan it belongs to a wall, and
+    :mod:`indoortopo.topology._openings`), so in the cut plan it belongs to a wall, and
     a speck of the plan that it touches joins that wall.  Every other
     component is the same in both plans.  So the specks of the cut plan are
     those of the plan less the ones next to a virtual wall pixel, and the

@@ -11,7 +11,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from . import _bands, _doorways, _kernels, _methods, _openings, _validate
+from . import _bands, _doorways, _kernels, _methods, _openings
+from .. import _validate
 from ._furniture import assign_furniture
 from .clean import _pixel_size
 from .pyramid import Pyramid, contraction_pyramid
@@ -165,7 +166,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         (parameter-free, as published).  ``"merge"``: kernels that are not
         rooms of their own (slanted-wall staircases, corridor widenings,
         pockets beside furniture) join their neighbours, see
-        :func:`indoortopo._methods.merge_kernels`.
+        :func:`indoortopo.topology._methods.merge_kernels`.
     openings : bool, optional
         Also cut wide openings between wall ends (open cubicles, rooms open
         along one side, doors as wide as the corridor) so that they become
@@ -174,7 +175,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         segmented with the openings narrowed by virtual wall pixels, which
         then join a neighbouring room; door lines are measured on the plan
         itself.  ``Rooms.kernels`` then refer to the tree of the cut plan.
-        See :mod:`indoortopo._openings` for the rules.
+        See :mod:`indoortopo.topology._openings` for the rules.
     furniture : bool, optional
         Draw each room to its walls over the furniture that stands in it or
         against its walls: blocked pieces that are short in every direction
@@ -183,13 +184,13 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         nonzero on those blocked pixels and ``area`` counts them.  Needs the
         method option ``pixel_size``; default: on when it is given, except
         on a scan (``scan``).  See
-        :mod:`indoortopo._furniture`.
+        :mod:`indoortopo.topology._furniture`.
     unknown : array_like of bool, shape (rows, cols), optional
         Unobserved space of an occupancy grid (``Floorplan.unknown``): it
         makes the plan a scan (see ``scan``) and tells ray fragments from
         rooms.
     scan : bool, optional
-        Segment the plan as a robot's scan (see :mod:`indoortopo._scans`):
+        Segment the plan as a robot's scan (see :mod:`indoortopo.topology._scans`):
         turned upright when its walls are off the image axes, the merge
         method's ``persistence`` at 2 layers and ``contact`` at 0.2 unless
         given (clutter leaves ragged borders), and free components of at most
@@ -210,14 +211,14 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
     -----
     Each kernel's maximal component is expanded over the free space by
     steepest ascent: a free pixel belongs to the kernel its ascent reaches
-    (see :func:`~indoortopo.tree.component_tree`), which is a watershed of the
+    (see :func:`~indoortopo.topology.tree.component_tree`), which is a watershed of the
     height map from the maximal components.  A method maps kernels to rooms;
     basins of kernels in one room are merged.  Doors are the 8-connected
     pieces of the boundary between two rooms; each door's line runs along the
     shortest chord of the free space across the opening (to about one
     degree), from wall end to wall end halfway through the wall, so its
     length is the door's width, and in each doorway the two rooms' border is
-    that line (see :mod:`indoortopo._doorways`).
+    that line (see :mod:`indoortopo.topology._doorways`).
 
     References
     ----------
@@ -294,7 +295,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
 
 
 def _straighten_doorways(r, free, heights, *, in_place):
-    """``r`` with the rooms' border in every doorway along the door line (see :mod:`indoortopo._doorways`)."""
+    """``r`` with the rooms' border in every doorway along the door line (see :mod:`indoortopo.topology._doorways`)."""
     labels, gain, doors = _doorways.straighten(r.labels, free, heights, r.doors, r.count, in_place=in_place)
     if doors is r.doors:
         return r
@@ -479,3 +480,32 @@ def _doors(tree, lut, n, fp, hp):
         ends=ends, center=center, n_pixels=cnt, clearance=clearance,
         pixels=np.stack([rows, cols], axis=1), pixel_door=piece,
     )
+
+
+def doors_from_pairs(pairs, lut, n, pyramid):
+    """The doors between rooms, from the border pixel pairs of their labels.
+
+    The public form of what :func:`segment_rooms` does with the component
+    tree's border pairs, for rooms made from a label array
+    (:func:`indoortopo.routing._room_input.rooms_from_labels`).
+
+    Parameters
+    ----------
+    pairs : tuple
+        ``(a, b, level, p, q, width)``: per 8-neighbour border pair the two
+        labels, its pass height, the flat indices of its two pixels in the
+        padded grid, and the padded grid's width, as :class:`ComponentTree`
+        records them.
+    lut : ndarray of int32
+        Label -> room id (0 for none).
+    n : int
+        Number of rooms.
+    pyramid : Pyramid
+        The plan's pyramid (its free and height grids).
+
+    Returns
+    -------
+    Doors
+    """
+    from types import SimpleNamespace
+    return _doors(SimpleNamespace(_pairs=pairs), lut, n, pyramid._mask, pyramid._padded)

@@ -1,6 +1,6 @@
-"""Compiled searches behind :mod:`indoortopo.alternatives`.
+"""Compiled searches behind :mod:`indoortopo.routing.alternatives`.
 
-Same graph and conventions as :mod:`indoortopo._routing_kernels` (padded
+Same graph and conventions as :mod:`indoortopo.routing._kernels` (padded
 flat height array, direction codes N, NE, E, SE, S, SW, W, NW, exact bucket
 Dijkstra with lazy deletion, settled distances stored negated, ``-inf`` on
 blocked pixels), with two additions:
@@ -24,7 +24,7 @@ backward tree.
 import numba as nb
 import numpy as np
 
-from ._routing_kernels import offsets, pop_unsettled, push
+from ._kernels import offsets, pop_unsettled, push
 
 __all__ = []
 
@@ -40,7 +40,7 @@ def search(hp, wtab, width, src, dst, factor, bound, inv_delta, nbuckets, corner
     Parameters
     ----------
     hp, wtab, width, inv_delta, nbuckets, corner_cutting, dist, parent, head, pool_node, pool_next
-        As for :func:`indoortopo._routing_kernels.bucket_dijkstra`
+        As for :func:`indoortopo.routing._kernels.bucket_dijkstra`
         (``nbuckets`` must cover the largest penalised weight).
     src : int
         Flat index of the start.

@@ -1,4 +1,4 @@
-"""Compiled per-pixel passes behind :mod:`indoortopo.pyramid` and :mod:`indoortopo.tree`.
+"""Compiled per-pixel passes behind :mod:`indoortopo.topology.pyramid` and :mod:`indoortopo.topology.tree`.
 
 The kernels work on *padded* C-contiguous arrays: a plan of shape
 ``(rows, cols)`` is stored as ``(rows + 2, cols + 2)`` with a ring of blocked
@@ -418,7 +418,7 @@ def _follow_chains(code, labels, cols, nstrips, t0, t1):
     """Give every unlabelled free pixel the label at the end of its ascent chain.
 
     The inner rows are cut into ``nstrips`` strips, ``t0:t1`` of them done here (bands of strips run
-    in threads, see :mod:`indoortopo._bands`).  A
+    in threads, see :mod:`indoortopo.topology._bands`).  A
     forward pass over a strip gives each pixel the label of its ascent
     neighbour where that is already known (which settles most pixels whose
     chain goes up or left); a backward pass then walks the chain of every

@@ -13,10 +13,10 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _compile
-from ._validate import Progress
-from .errors import ArgumentError
-from .io import Floorplan, memory_check
+from .. import _compile
+from .._validate import Progress
+from ..errors import ArgumentError
+from ..io import Floorplan, memory_check
 from .pyramid import Components, Pyramid, contraction_pyramid
 from .rooms import NARROW_DOOR_M, Rooms, _check_needs_pixel_size, _default_steps, _method_options, segment_rooms
 from .tree import ComponentTree, component_tree
@@ -38,7 +38,7 @@ def _check_plan(plan):
 
 
 def _vector():
-    """:mod:`indoortopo.vector`, imported with its geopandas when a job's layers are first built."""
+    """:mod:`indoortopo.topology.vector`, imported with its geopandas when a job's layers are first built."""
     from . import vector
     return vector
 
@@ -169,13 +169,13 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None,
     ----------
     plan : Floorplan
     method : str
-        Room method, see :data:`indoortopo.rooms.METHODS`; the default
+        Room method, see :data:`indoortopo.topology.rooms.METHODS`; the default
         ``"merge"`` gets the plan's metres per pixel (when its units are
         metres) so that it can treat furniture-sized blocked specks as floor.
     openings : bool, optional
         Also cut wide openings between wall ends into doors (open cubicles,
         rooms open along one side); needs a plan in metres.  See
-        :func:`indoortopo.rooms.segment_rooms`.  Default: on for the merge
+        :func:`indoortopo.topology.rooms.segment_rooms`.  Default: on for the merge
         method on a plan in metres.
     furniture : bool, optional
         Draw each room over the furniture in it and against its walls (the
@@ -184,7 +184,7 @@ def rooms_job(plan, *, method="merge", openings=None, furniture=None, scan=None,
         ``openings``, except on a scan.
     scan : bool, optional
         Segment the plan as a robot's scan (see
-        :func:`indoortopo.rooms.segment_rooms`): default on when the plan
+        :func:`indoortopo.topology.rooms.segment_rooms`): default on when the plan
         has unknown space (``Floorplan.unknown``, read from a ROS YAML or the
         grey of unknown space); ``False`` segments it as a drawing.
     pyramid : Pyramid, optional

@@ -1,4 +1,4 @@
-"""Compiled boundary tracer behind :func:`indoortopo.vector._polygons`.
+"""Compiled boundary tracer behind :func:`indoortopo.topology.vector._polygons`.
 
 The outlines of the regions of a label raster are traced along pixel edges,
 on the corner grid: vertex ``(r, c)`` is the top-left corner of pixel

@@ -122,7 +122,7 @@ def _candidates(free, limit, cand, first, last, chunks, t0, t1):
 
 
 def candidates(free, limit, cand, first, last, chunks):
-    """:func:`_candidates` of all ``chunks`` bands of rows, in threads (see :mod:`indoortopo._bands`)."""
+    """:func:`_candidates` of all ``chunks`` bands of rows, in threads (see :mod:`indoortopo.topology._bands`)."""
     return sum(_bands.run(_candidates, max(1, min(free.shape[0], chunks)), free, limit, cand, first, last, chunks))
 
 

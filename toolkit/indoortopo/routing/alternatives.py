@@ -65,12 +65,12 @@ import numpy as np
 from scipy import ndimage
 
 from . import _alternatives_kernels as _ak
-from . import _routing_kernels as _rk
-from . import _validate
-from .errors import ArgumentError
-from .io import Floorplan
-from .routing import Route, Router, _job_router
-from .vector import layer_frame
+from . import _kernels as _rk
+from .. import _validate
+from ..errors import ArgumentError
+from ..io import Floorplan
+from .router import Route, Router, _job_router
+from ..topology.vector import layer_frame
 
 __all__ = ["METHODS", "DISTINCT", "Alternative", "Alternatives", "AlternativesResult",
            "alternatives", "alternatives_job", "alternatives_layer", "parse_distinct"]

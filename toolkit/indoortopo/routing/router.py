@@ -25,7 +25,7 @@ Along a route, the :class:`Profile` gives the height (clearance) at every
 pixel and marks *bottlenecks*, pixels of height <= ``theta``.  The default
 ``theta`` is derived from the plan (:func:`default_theta`): 1.25 times the
 median clearance (saddle height) of the doors found by
-:func:`indoortopo.rooms.segment_rooms`, i.e. "at most a quarter wider than a
+:func:`indoortopo.topology.rooms.segment_rooms`, i.e. "at most a quarter wider than a
 typical door of this plan".  :meth:`Router.segments` cuts the route into
 room / corridor / door pieces, the raw material for turn-by-turn guidance.
 """
@@ -41,14 +41,14 @@ from affine import Affine
 from scipy import ndimage
 from shapely.geometry import LineString
 
-from . import _compile
-from . import _routing_kernels as _rk
-from . import _validate
-from .errors import Arg, ArgumentError, FloorplanError, Message
+from .. import _compile
+from . import _kernels as _rk
+from .. import _validate
+from ..errors import Arg, ArgumentError, FloorplanError, Message
 from ._room_input import plan_rooms
-from .io import Floorplan, memory_check, write_bytes_atomic
-from .pyramid import Pyramid, contraction_pyramid
-from .vector import layer_frame, pixel_to_map
+from ..io import Floorplan, memory_check, write_bytes_atomic
+from ..topology.pyramid import Pyramid, contraction_pyramid
+from ..topology.vector import layer_frame, pixel_to_map
 
 __all__ = ["Router", "Route", "Profile", "Segments", "RouteResult", "WEIGHTINGS", "KINDS",
            "ROUTER_BYTES_PER_PIXEL", "route_job", "route_layer", "segment_layer",
@@ -279,11 +279,11 @@ class Router:
         The plan's contraction pyramid, if already built (with a Floorplan).
     rooms : Rooms, RoomsResult, label array, rooms layer or path, optional
         The plan's rooms from an earlier ``indoortopo rooms`` run: its
-        :class:`~indoortopo.rooms.Rooms` or result, its room label array,
+        :class:`~indoortopo.topology.rooms.Rooms` or result, its room label array,
         its ``rooms`` layer (GeoDataFrame) or the path of its GeoPackage or
         ``--labels`` raster (checked against the plan's grid and CRS).
         Default: segmented on first use exactly as ``indoortopo rooms``
-        segments the plan (:func:`~indoortopo.jobs.rooms_job`: on a
+        segments the plan (:func:`~indoortopo.topology.jobs.rooms_job`: on a
         Floorplan in metres with openings and furniture), so route
         segments, alternatives and guidance name the rooms of the rooms
         layer.
@@ -310,7 +310,7 @@ class Router:
     Notes
     -----
     Queries run an exact bucket Dijkstra compiled with numba (see
-    :mod:`indoortopo._routing_kernels`): buckets of width below the smallest
+    :mod:`indoortopo.routing._kernels`): buckets of width below the smallest
     edge weight, so every node of the lowest bucket is final and no heap is
     needed; the search stops when the goal is settled.  A router reuses its
     work arrays and resets only the part a query touched; queries on one
@@ -412,7 +412,7 @@ class Router:
 
     @property
     def rooms(self):
-        """The plan's :class:`~indoortopo.rooms.Rooms` (segmented on first use, as ``indoortopo rooms``)."""
+        """The plan's :class:`~indoortopo.topology.rooms.Rooms` (segmented on first use, as ``indoortopo rooms``)."""
         if self._rooms is None:
             self._rooms = plan_rooms(None, pyramid=self.pyramid, plan=self._plan)
         return self._rooms
@@ -949,7 +949,7 @@ def default_theta(rooms, pyramid):
     Examples
     --------
     >>> import numpy as np
-    >>> from indoortopo.rooms import segment_rooms
+    >>> from indoortopo.topology.rooms import segment_rooms
     >>> free = np.zeros((7, 13), bool); free[1:6, 1:6] = free[1:6, 7:12] = True; free[3, 6] = True
     >>> p = contraction_pyramid(free)
     >>> default_theta(segment_rooms(p), p)

@@ -2,10 +2,10 @@
 
 Every command that names rooms (route segments, alternatives, guidance) must
 use the same rooms as ``indoortopo rooms`` on the same plan with the same
-options.  :func:`plan_rooms` segments them the way :func:`indoortopo.jobs.rooms_job`
+options.  :func:`plan_rooms` segments them the way :func:`indoortopo.topology.jobs.rooms_job`
 does (same defaults: openings and furniture on for a plan in metres), or
-takes an existing result: a :class:`~indoortopo.rooms.Rooms`, a
-:class:`~indoortopo.jobs.RoomsResult`, a label array, the ``rooms`` layer
+takes an existing result: a :class:`~indoortopo.topology.rooms.Rooms`, a
+:class:`~indoortopo.topology.jobs.RoomsResult`, a label array, the ``rooms`` layer
 (GeoDataFrame or GeoPackage / Shapefile path) or the ``--labels`` raster of
 an earlier run.  A layer or raster is checked against the plan's grid and CRS.
 
@@ -19,11 +19,10 @@ virtual walls, which narrows them).
 import math
 import os
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
-from .errors import ArgumentError, FormatError
+from ..errors import ArgumentError, FormatError
 
 __all__ = ["plan_rooms", "rooms_from_labels", "Named"]
 
@@ -41,7 +40,7 @@ _OPTIONS = ("method", "openings", "furniture")
 
 
 def rooms_from_labels(pyramid, labels, *, method="labels"):
-    """:class:`~indoortopo.rooms.Rooms` with the given room ids, doors found on their borders.
+    """:class:`~indoortopo.topology.rooms.Rooms` with the given room ids, doors found on their borders.
 
     Parameters
     ----------
@@ -57,12 +56,12 @@ def rooms_from_labels(pyramid, labels, *, method="labels"):
     Rooms
         ``labels`` as given (int32); doors are the pieces of the border
         between two rooms (8-neighbourhood), with the clearance and door
-        lines measured as :func:`~indoortopo.rooms.segment_rooms` measures
+        lines measured as :func:`~indoortopo.topology.rooms.segment_rooms` measures
         them.  ``kernels`` are empty (no component tree is involved).
 
     Examples
     --------
-    >>> from indoortopo.pyramid import contraction_pyramid
+    >>> from indoortopo.topology.pyramid import contraction_pyramid
     >>> free = np.zeros((7, 13), bool); free[1:6, 1:6] = free[1:6, 7:12] = True; free[3, 6] = True
     >>> lab = np.zeros(free.shape, np.int32); lab[:, :7] = 1; lab[:, 7:] = 2; lab[~free] = 0
     >>> r = rooms_from_labels(contraction_pyramid(free), lab)
@@ -71,7 +70,7 @@ def rooms_from_labels(pyramid, labels, *, method="labels"):
     """
     from scipy import ndimage
 
-    from .rooms import Rooms, _doors  # lazy: rooms loads numba kernels; the CLI imports Named at parse time
+    from ..topology.rooms import Rooms, doors_from_pairs  # lazy: rooms loads numba kernels; the CLI imports Named at parse time
 
     labels = np.ascontiguousarray(labels, dtype=np.int32)
     free = pyramid.free
@@ -108,7 +107,7 @@ def rooms_from_labels(pyramid, labels, *, method="labels"):
         parts[4].append(q.astype(np.int64))
     a, b, lvl, p, q = (np.concatenate(v) for v in parts)
     lut = np.arange(n + 1, dtype=np.int32)
-    doors = _doors(SimpleNamespace(_pairs=(a, b, lvl, p, q, w)), lut, n, pyramid._mask, pyramid._padded)
+    doors = doors_from_pairs((a, b, lvl, p, q, w), lut, n, pyramid)
     return Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
                  kernel_level=max_height - 1, kernels=tuple(np.zeros(0, np.int64) for _ in range(n)),
                  doors=doors, method=method, walkable=walkable)
@@ -151,8 +150,8 @@ def _grid_text(transform):
 
 
 def _read_label_raster(path, transform, crs, pyramid, what, fix):
-    from . import io as _io  # lazy: io loads rasterio; the CLI imports Named at parse time
-    from .vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
+    from .. import io as _io  # lazy: io loads rasterio; the CLI imports Named at parse time
+    from ..topology.vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
 
     with _io.OpenRaster(path) as opened:
         ds = opened.ds
@@ -184,7 +183,7 @@ def _read_label_raster(path, transform, crs, pyramid, what, fix):
 def _labels_from_layer(frame, transform, crs, pyramid, what, fix, id_field="room_id"):
     from rasterio import features
 
-    from .vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
+    from ..topology.vector import local_crs  # lazy: vector loads geopandas; the CLI imports Named at parse time
 
     cols = {str(c).lower(): c for c in frame.columns}
     if id_field not in cols:
@@ -218,12 +217,12 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
         on the plan's grid and in its CRS.
     pyramid : Pyramid
     plan : Floorplan, optional
-        With ``rooms=None``, segmented with :func:`~indoortopo.jobs.rooms_job`
+        With ``rooms=None``, segmented with :func:`~indoortopo.topology.jobs.rooms_job`
         (its metres per pixel switch openings and furniture on by default).
     transform, crs
         The plan's grid, for layers and rasters.
     options : dict, optional
-        ``method``, ``openings``, ``furniture`` of :func:`~indoortopo.jobs.rooms_job`.
+        ``method``, ``openings``, ``furniture`` of :func:`~indoortopo.topology.jobs.rooms_job`.
     name : str
         The argument's name in the messages (``"rooms"``, ``"--rooms"``, ...).
 
@@ -231,7 +230,7 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
     -------
     Rooms
     """
-    from .rooms import Rooms, segment_rooms  # lazy: rooms loads numba kernels; only to segment
+    from ..topology.rooms import Rooms, segment_rooms  # lazy: rooms loads numba kernels; only to segment
 
     if isinstance(rooms, Named):
         rooms, name = rooms.value, rooms.name
@@ -244,7 +243,7 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
            f"result as {name}, or leave {name} out to segment the plan")
     if rooms is None:
         if plan is not None:
-            from .jobs import rooms_job  # lazy: jobs loads the rooms stage; only to segment
+            from ..topology.jobs import rooms_job  # lazy: jobs loads the rooms stage; only to segment
             made = rooms_job(plan, pyramid=pyramid, **options).rooms
         else:
             made = segment_rooms(pyramid, **options)
@@ -264,12 +263,12 @@ def plan_rooms(rooms, *, pyramid, plan=None, transform=None, crs=None, options=N
     transform = Affine.identity() if transform is None else transform
     if isinstance(rooms, (str, os.PathLike)):
         p = Path(os.fspath(rooms)).expanduser()
-        from .io import existing_path, read_vector  # lazy: io loads rasterio; only to read a file
+        from ..io import existing_path, read_vector  # lazy: io loads rasterio; only to read a file
         existing_path(p, f"{name} file")
         if p.suffix.lower() in _RASTER_SUFFIXES:
             labels = _read_label_raster(p, transform, crs, pyramid, f"{name} raster", fix)
         else:
-            from .io import list_layers  # lazy: io loads rasterio; only to read a file
+            from ..io import list_layers  # lazy: io loads rasterio; only to read a file
             layers = list_layers(p, what=f"{name} file")
             layer = "rooms" if "rooms" in layers else None
             frame = read_vector(p, layer=layer, what=f"{name} layer")

@@ -74,7 +74,7 @@ def _polygons(labels, count, transform):
 
     Notes
     -----
-    The outlines come from :func:`indoortopo._trace.trace_rings`, which walks
+    The outlines come from :func:`indoortopo.topology._trace.trace_rings`, which walks
     every boundary cycle of every 4-connected component along pixel edges
     and keeps only corner vertices.  Each cycle knows its component and
     whether it is the shell or a hole, so polygons are assembled without
@@ -163,8 +163,8 @@ def door_layer(rooms, *, transform, crs, pixel_size=None):
     """Door lines from wall to wall with door_id, room_a, room_b, width (map units), clearance, narrow.
 
     ``narrow`` is 1 for a door narrower than
-    :data:`indoortopo.rooms.NARROW_DOOR_M` (0.5 m) when ``pixel_size``
-    (metres per pixel) is given, else 0 (see :meth:`indoortopo.rooms.Doors.narrow`).
+    :data:`indoortopo.topology.rooms.NARROW_DOOR_M` (0.5 m) when ``pixel_size``
+    (metres per pixel) is given, else 0 (see :meth:`indoortopo.topology.rooms.Doors.narrow`).
     """
     d = rooms.doors
     narrow = d.narrow(pixel_size) if pixel_size is not None else np.zeros(d.count, dtype=bool)

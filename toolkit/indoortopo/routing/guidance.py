@@ -37,7 +37,7 @@ Thresholds, all derived from the plan:
   one room into another, with ``theta`` = 1.25 times the median door
   clearance (:func:`indoortopo.routing.default_theta`);
 * **corridor**: a room whose area is at least
-  :data:`indoortopo.routing.CORRIDOR_RATIO` (4) squares of its widest width
+  :data:`indoortopo.routing.router.CORRIDOR_RATIO` (4) squares of its widest width
   ``2 * max_height`` (longer than 4 widths);
 * **hall**: a room that is not a corridor and whose largest height is at
   least :data:`HALL_FACTOR` (1.5) times the median largest height of the
@@ -63,11 +63,11 @@ from pathlib import Path
 import numpy as np
 from shapely.geometry import LineString
 
-from . import _validate
-from .errors import ArgumentError, OutputPathError
-from .io import Floorplan, check_output_path, write_bytes_atomic
-from .routing import CORRIDOR_RATIO, Route, Router, _job_router, route_layer
-from .vector import local_crs
+from .. import _validate
+from ..errors import ArgumentError, OutputPathError
+from ..io import Floorplan, check_output_path, write_bytes_atomic
+from .router import CORRIDOR_RATIO, Route, Router, _job_router, route_layer
+from ..topology.vector import local_crs
 
 __all__ = ["Instruction", "Guidance", "GuidanceResult", "KINDS", "DIRECTIONS", "guide",
            "guidance_job", "guidance_layer", "guidance_text", "guidance_dict", "render_map",

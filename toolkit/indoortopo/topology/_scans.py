@@ -72,7 +72,7 @@ MIN_SKEW_DEG = 5.0
 #: every direction and dilute it: scans whose walls all share one direction measure 0.13-0.34 (rose2-dev, wild),
 #: two of them (ubremen_map10 and map16, 0.149) were left skewed at 0.15.
 MIN_AGREEMENT = 0.1
-#: Merge rules on a scan (see :func:`indoortopo._methods.merge_kernels`).
+#: Merge rules on a scan (see :func:`indoortopo.topology._methods.merge_kernels`).
 PERSISTENCE = 2
 CONTACT = 0.15
 #: With the pixel size known, the persistence is this many metres (rounded to layers, at least one): clutter
@@ -408,7 +408,7 @@ def label_pairs(labels, padded_height):
 
     Returns (a, b, level, p, q, width): labels a < b, ``level = min(h_p, h_q)``,
     padded flat indices p (in a) and q (in b), and the padded width; the pairs
-    come from :func:`indoortopo._kernels.basin_boundaries`, as the tree's do.
+    come from :func:`indoortopo.topology._kernels.basin_boundaries`, as the tree's do.
     """
     from . import _kernels
 

@@ -1,4 +1,4 @@
-"""The two rooms' border in a doorway drawn along the door line (behind :func:`indoortopo.rooms.segment_rooms`).
+"""The two rooms' border in a doorway drawn along the door line (behind :func:`indoortopo.topology.rooms.segment_rooms`).
 
 The watershed of the chessboard heights splits a doorway where the ascents
 part, which is rarely the door: on the plateau of equal heights around an
@@ -178,7 +178,7 @@ def door_lines(fp, hp, cy, cx, start, box, nangles, ends, d0, d1):
     ends : ndarray of float64, shape (d, 2, 2), zeroed
         Gets the ends (row, col) of each line; zeros stay where no chord was found.
     d0, d1 : int
-        The doors to do (the caller runs bands of them in threads, see :mod:`indoortopo._bands`).
+        The doors to do (the caller runs bands of them in threads, see :mod:`indoortopo.topology._bands`).
 
     Notes
     -----
@@ -436,7 +436,7 @@ def straighten(labels, free, heights, doors, count, *, in_place=False):
     heights : ndarray, shape (rows + 2, cols + 2)
         Padded heights of the segmented plan (``Pyramid._padded``); no pixel
         above a door's clearance moves (the kernels stay in their rooms).
-    doors : indoortopo.rooms.Doors
+    doors : indoortopo.topology.rooms.Doors
         The doors of ``labels``.
     count : int
         Number of rooms ``n``.
@@ -461,7 +461,7 @@ def straighten(labels, free, heights, doors, count, *, in_place=False):
 
     >>> import numpy as np
     >>> from indoortopo import synthetic
-    >>> from indoortopo.rooms import segment_rooms
+    >>> from indoortopo.topology.rooms import segment_rooms
     >>> plan = synthetic.two_rooms_and_door(room=(9, 7), wall=2, door=5)
     >>> rooms = segment_rooms(plan.free, method="paper")
     >>> rooms.doors.ends.tolist()
