@@ -18,7 +18,11 @@ Examples
 
 import importlib
 
+from . import _aliases
+
 __version__ = "0.1.0"
+
+_aliases.install()  # the old module paths stay importable, see _aliases
 
 _EXPORTS = {
     "Floorplan": "io",
