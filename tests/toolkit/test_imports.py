@@ -1,4 +1,4 @@
-"""The package's imports: no cycles, every module importable alone, lazy imports explained.
+"""The package's imports: one direction, no cycles, no private names across subpackages.
 
 The import graph is read from the source with :mod:`ast`: every ``import``
 and ``from ... import`` statement of every module of ``indoortopo``, at the
@@ -6,6 +6,21 @@ top level and inside functions, relative and absolute.  An edge ``a -> b``
 means module ``a`` names module ``b`` in an import (``from . import x``
 names ``x`` when ``x`` is a module, else the package).  A package's
 ``__init__`` that its submodules import implicitly is not an edge.
+
+The rule (DESIGN.md, issue #21): each module belongs to a layer, by its
+top-level name under ``indoortopo`` (``indoortopo.routing.router`` is in
+``routing``; modules of the old flat layout such as ``_building_core`` are
+named by their prefix, see :func:`layer`), and a module imports only from its
+own layer or lower ones::
+
+    core < io < evaluate < topology < routing < building < stats = positioning = batch < cli < __main__
+
+``core`` is ``errors``, ``synthetic``, ``_validate``, ``_compile`` and
+``_aliases``; ``indoortopo`` itself (``__init__``, the lazy public face) may be
+imported by anything (for ``__version__``).  No private name -- a module or an
+attribute whose name starts with ``_`` -- is imported from another layer,
+except ``_validate`` and ``_compile``, the package-wide internals (argument
+checks and progress; the kernel registry) that every layer uses.
 """
 
 import ast
@@ -19,6 +34,20 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "toolkit" / "indoortopo"
 LAZY = "# lazy:"
 
+#: Layers from the bottom; a module may import its own layer and the ones before it.  Layers of
+#: one rank (stats, positioning, batch) may import each other (a cycle among them still fails).
+RANKS = {"core": 0, "io": 1, "evaluate": 2, "topology": 3, "routing": 4, "building": 5,
+         "stats": 6, "positioning": 6, "batch": 6, "cli": 7, "__main__": 8}
+#: Top-level modules of the core layer.
+CORE = {"errors", "synthetic", "_validate", "_compile", "_aliases"}
+#: Private modules every layer may import (package-wide internals).
+SHARED_PRIVATE = {"indoortopo._validate", "indoortopo._compile"}
+#: Modules of the old flat layout, not yet moved into their subpackage by the other steps of issue
+#: 21 (arch-pkgs: building, stats, positioning, batch; arch-cli: the CLI): their layer by name.
+FLAT = {"building": "building", "_building_": "building", "_align": "building", "stats": "stats",
+        "report": "stats", "_positioning_names": "positioning", "batch": "batch", "cli": "cli",
+        "_cli_": "cli"}
+
 #: Cycles reported, not yet broken: {modules: why}.  Each must still exist (delete it when fixed).
 KNOWN_CYCLES = {
     frozenset({"indoortopo.topology.rooms", "indoortopo.topology._scans"}):
@@ -26,10 +55,44 @@ KNOWN_CYCLES = {
         "closed plan (mutual recursion); _scans is being reworked in another step",
 }
 
+#: Modules whose imports break the layer rule or import private names across layers, each with
+#: the step of issue 21 that fixes them (these areas are being restructured on other branches);
+#: each entry must still break a rule (delete it when fixed).  topology/ and routing/ have none.
+PENDING = {
+    "indoortopo.building": "building_hotspots imports stats (up); it moves to stats/ (arch-pkgs)",
+    "indoortopo._building_alternatives": "imports alternatives._count and ._fraction; building/ gets a "
+                                         "public routing API (arch-pkgs)",
+    "indoortopo._cli_": "the _cli_* modules import routing's and positioning's privates (_room_input, "
+                        "router._profile_png_bytes, guidance._map_format, _positioning_names); cli/ (arch-cli)",
+}
+
 #: Modules whose function-level imports are not checked for a reason yet: being edited in other
 #: steps of issue 21 (io, jobs, the kernels and their registry).
 UNCHECKED = ("indoortopo.topology.jobs", "indoortopo.io",
              "indoortopo.topology._kernels", "indoortopo.topology._scans", "indoortopo._compile")
+
+
+def layer(name):
+    """The layer of module ``name`` (None: a module the rule does not know, which fails a test)."""
+    parts = name.split(".")
+    if parts[0] != "indoortopo":
+        return None
+    if len(parts) == 1:
+        return "face"
+    top = parts[1]
+    if top in CORE:
+        return "core"
+    if top in RANKS:
+        return top
+    for prefix, lay in FLAT.items():
+        if top == prefix or prefix.endswith("_") and top.startswith(prefix):
+            return lay
+    return None
+
+
+def _pending(name):
+    return any(name == p or p.endswith("_") and name.startswith(p) or name.startswith(p + ".")
+               for p in PENDING)
 
 
 def _modules():
@@ -87,6 +150,66 @@ def _graph():
     return modules, {m: _imports(m, p, modules) for m, p in modules.items()}
 
 
+def _from_names(name, path, modules):
+    """[(module, attribute, line number, source line)] of ``from module import attribute`` (not modules)."""
+    text = path.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    here = name if _is_package(name, modules) else name.rpartition(".")[0]
+    out = []
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here.split(".")
+                mod = ".".join(base[:len(base) - (node.level - 1)] + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            if mod not in modules:
+                continue
+            out += [(mod, a.name, node.lineno, lines[node.lineno - 1]) for a in node.names
+                    if f"{mod}.{a.name}" not in modules]
+    return out
+
+
+def _private(module):
+    """Whether a module path has a private part (``indoortopo.topology._kernels``)."""
+    return any(p.startswith("_") and not p.startswith("__") for p in module.split(".")[1:])
+
+
+def upward(graph):
+    """["module:line -> target (layer a -> layer b)"] of the imports that point up the layers."""
+    out = []
+    for m, imps in sorted(graph.items()):
+        src = layer(m)
+        for t, line, inner, _ in imps:
+            dst = layer(t)
+            if src in (None, "face") or dst in (None, "face"):
+                continue
+            if RANKS[dst] > RANKS[src]:
+                out.append(f"{m}:{line} -> {t} ({src} -> {dst}{', in a function' if inner else ''})")
+    return out
+
+
+def private_across(graph, names):
+    """["module:line ..."] of the private modules and attributes imported from another layer."""
+    out = []
+    for m in sorted(graph):
+        src = layer(m)
+        if src in (None, "face"):
+            continue
+        for t, line, _, _ in graph[m]:
+            if layer(t) != src and t not in SHARED_PRIVATE and _private(t):
+                out.append(f"{m}:{line} imports the private module {t}")
+        for t, attr, line, _ in names.get(m, ()):
+            if layer(t) not in (src, "face") and t not in SHARED_PRIVATE and attr.startswith("_"):
+                out.append(f"{m}:{line} imports the private {t}.{attr}")
+    return out
+
+
+def _all_names():
+    modules = _modules()
+    return {m: _from_names(m, p, modules) for m, p in modules.items()}
+
+
 def _cycles(edges):
     """Strongly connected components with more than one module (Tarjan), each as a sorted list."""
     index, low, stack, on, out = {}, {}, [], set(), []
@@ -128,10 +251,59 @@ def test_cycle_finder_finds_a_cycle():
 def test_graph_reads_function_level_and_relative_imports():
     _, graph = _graph()
     top = {t for t, _, inner, _ in graph["indoortopo.routing.alternatives"] if not inner}
-    assert {"indoortopo.routing", "indoortopo.routing._alternatives_kernels", "indoortopo.io"} <= top
+    assert {"indoortopo.routing.router", "indoortopo.routing._alternatives_kernels", "indoortopo.io"} <= top
     inner = {t for t, _, inner, _ in graph["indoortopo.building.rooms"] if inner}
     assert "indoortopo.topology.jobs" in inner  # building_rooms loads the rooms stage on use
     assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.classifier"]}
+
+
+def test_rule_checks_find_what_they_should():
+    graph = {
+        "indoortopo.topology.rooms": [("indoortopo.routing.router", 3, True, ""),  # up
+                                      ("indoortopo.io", 4, False, ""), ("indoortopo._validate", 5, False, "")],
+        "indoortopo.routing.router": [("indoortopo.topology._kernels", 7, False, ""),  # private module
+                                      ("indoortopo", 8, False, ""), ("indoortopo.topology.rooms", 9, False, "")],
+        "indoortopo.routing.alternatives": [("indoortopo.routing._kernels", 1, False, "")],  # same layer: fine
+    }
+    names = {"indoortopo.routing.router": [("indoortopo.topology.rooms", "_doors", 9, ""),  # private name
+                                           ("indoortopo.topology.rooms", "Rooms", 9, "")]}
+    assert upward(graph) == ["indoortopo.topology.rooms:3 -> indoortopo.routing.router "
+                             "(topology -> routing, in a function)"]
+    assert private_across(graph, names) == [
+        "indoortopo.routing.router:7 imports the private module indoortopo.topology._kernels",
+        "indoortopo.routing.router:9 imports the private indoortopo.topology.rooms._doors"]
+    assert layer("indoortopo._building_core") == "building" and layer("indoortopo.cli.route") == "cli"
+    assert layer("indoortopo.topology._kernels") == "topology" and layer("indoortopo.errors") == "core"
+    assert layer("indoortopo.nope") is None
+
+
+def test_every_module_has_a_layer():
+    unknown = [m for m in _modules() if layer(m) is None]
+    assert not unknown, f"modules without a layer (add them to RANKS, CORE or FLAT): {unknown}"
+
+
+def test_imports_point_down_the_layers():
+    _, graph = _graph()
+    bad = [v for v in upward(graph) if not _pending(v.split(":")[0])]
+    assert not bad, "imports pointing up the layers (" + " < ".join(RANKS) + "):\n" + "\n".join(bad)
+
+
+def test_no_private_names_across_layers():
+    _, graph = _graph()
+    bad = [v for v in private_across(graph, _all_names()) if not _pending(v.split(":")[0])]
+    assert not bad, ("private names imported from another layer (make them public, or move the code "
+                     "to the layer that owns them):\n" + "\n".join(bad))
+
+
+def test_topology_and_routing_are_not_pending():
+    assert not [p for p in PENDING if layer(p.rstrip("_")) in ("core", "io", "topology", "routing")]
+
+
+def test_pending_modules_still_break_a_rule():
+    _, graph = _graph()
+    broken = {v.split(":")[0] for v in upward(graph) + private_across(graph, _all_names())}
+    fixed = [p for p in PENDING if not any(b == p or p.endswith("_") and b.startswith(p) for b in broken)]
+    assert not fixed, f"these follow the rule now: remove them from PENDING: {fixed}"
 
 
 def test_no_import_cycles():
