@@ -54,7 +54,10 @@ def test_zip_layout(plugin_zip):
     assert {n.split("/")[0] for n in names} == {"indoortopo_qgis"}
     for required in ("__init__.py", "metadata.txt", "icon.png", "LICENSE", "provider.py",
                      "adapter.py", "algorithms/rooms.py", "ext/indoortopo/__init__.py",
-                     "ext/indoortopo/topology/jobs.py", "ext/indoortopo/io/__init__.py"):
+                     "ext/indoortopo/topology/jobs.py", "ext/indoortopo/io/__init__.py",
+                     # the subpackages of issue 21 and the old paths' aliases
+                     "ext/indoortopo/topology/__init__.py", "ext/indoortopo/routing/__init__.py",
+                     "ext/indoortopo/routing/router.py", "ext/indoortopo/_aliases.py"):
         assert f"indoortopo_qgis/{required}" in names
     assert not [n for n in names if "__pycache__" in n or n.endswith((".pyc", ".nbi", ".nbc"))]
 
