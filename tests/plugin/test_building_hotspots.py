@@ -19,7 +19,8 @@ import processing
 from indoortopo.building import sample as bs
 from indoortopo import stats
 from indoortopo.stats import report
-from indoortopo.building import building_hotspots, building_room_graph, building_rooms, load_building
+from indoortopo.building import building_room_graph, building_rooms, load_building
+from indoortopo.stats import building_hotspots
 
 CRS = "EPSG:25832"
 PERMUTATIONS = 199

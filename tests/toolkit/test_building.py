@@ -360,7 +360,8 @@ def test_connectors_from_a_geopackage_and_inline(tmp_path):
 
 def test_building_hotspots_use_vertical_adjacency_and_floor_of_events():
     import geopandas as gpd
-    from indoortopo.building import building_hotspots, building_room_graph, floor_summary
+    from indoortopo.building import building_room_graph
+    from indoortopo.stats import building_hotspots, floor_summary
     res = building_rooms(two_floors())
     rooms, adj = building_room_graph(res)
     lab = res.floors["F0"].rooms.labels

@@ -55,21 +55,9 @@ KNOWN_CYCLES = {
         "closed plan (mutual recursion); _scans is being reworked in another step",
 }
 
-#: Modules whose imports break the layer rule or import private names across layers, each with
-#: the step of issue 21 that fixes them (these areas are being restructured on other branches);
-#: each entry must still break a rule (delete it when fixed).  topology/ and routing/ have none.
-PENDING = {
-    "indoortopo.building": "building_hotspots imports stats (up); it moves to stats/ (arch-pkgs)",
-    "indoortopo._building_alternatives": "imports alternatives._count and ._fraction; building/ gets a "
-                                         "public routing API (arch-pkgs)",
-    "indoortopo._cli_": "the _cli_* modules import routing's and positioning's privates (_room_input, "
-                        "router._profile_png_bytes, guidance._map_format, _positioning_names); cli/ (arch-cli)",
-}
-
 #: Modules whose function-level imports are not checked for a reason yet: being edited in other
 #: steps of issue 21 (io, jobs, the kernels and their registry).
-UNCHECKED = ("indoortopo.topology.jobs", "indoortopo.io",
-             "indoortopo.topology._kernels", "indoortopo.topology._scans", "indoortopo._compile")
+UNCHECKED = ()
 
 
 def layer(name):
@@ -88,11 +76,6 @@ def layer(name):
         if top == prefix or prefix.endswith("_") and top.startswith(prefix):
             return lay
     return None
-
-
-def _pending(name):
-    return any(name == p or p.endswith("_") and name.startswith(p) or name.startswith(p + ".")
-               for p in PENDING)
 
 
 def _modules():
@@ -284,26 +267,15 @@ def test_every_module_has_a_layer():
 
 def test_imports_point_down_the_layers():
     _, graph = _graph()
-    bad = [v for v in upward(graph) if not _pending(v.split(":")[0])]
+    bad = [v for v in upward(graph)]
     assert not bad, "imports pointing up the layers (" + " < ".join(RANKS) + "):\n" + "\n".join(bad)
 
 
 def test_no_private_names_across_layers():
     _, graph = _graph()
-    bad = [v for v in private_across(graph, _all_names()) if not _pending(v.split(":")[0])]
+    bad = [v for v in private_across(graph, _all_names())]
     assert not bad, ("private names imported from another layer (make them public, or move the code "
                      "to the layer that owns them):\n" + "\n".join(bad))
-
-
-def test_topology_and_routing_are_not_pending():
-    assert not [p for p in PENDING if layer(p.rstrip("_")) in ("core", "io", "topology", "routing")]
-
-
-def test_pending_modules_still_break_a_rule():
-    _, graph = _graph()
-    broken = {v.split(":")[0] for v in upward(graph) + private_across(graph, _all_names())}
-    fixed = [p for p in PENDING if not any(b == p or p.endswith("_") and b.startswith(p) for b in broken)]
-    assert not fixed, f"these follow the rule now: remove them from PENDING: {fixed}"
 
 
 def test_no_import_cycles():
@@ -361,15 +333,13 @@ def test_every_module_imports_alone():
 
 def test_split_packages_keep_their_public_names():
     """building, stats, batch and positioning became packages: every name of their ``__all__`` (the
-    old modules' public names, plus building hot spots under both paths) still resolves."""
+    old modules' public names) still resolves."""
     code = textwrap.dedent("""
         import importlib
         missing = []
         for pkg in ("indoortopo.building", "indoortopo.stats", "indoortopo.batch", "indoortopo.positioning"):
             m = importlib.import_module(pkg)
             missing += [f"{pkg}.{n}" for n in m.__all__ if not hasattr(m, n)]
-        import indoortopo.building as b, indoortopo.stats as s
-        assert b.building_hotspots is s.building_hotspots and b.floor_summary is s.floor_summary
         print(" ".join(missing))
     """)
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -30,7 +30,7 @@ ALIASES = {
     "indoortopo.jobs": "indoortopo.topology.jobs",
     "indoortopo.alternatives": "indoortopo.routing.alternatives",
     "indoortopo.guidance": "indoortopo.routing.guidance",
-    # "indoortopo.report": "indoortopo.stats.report",  # once stats/ exists (arch-pkgs)
+    "indoortopo.report": "indoortopo.stats.report",
 }
 
 

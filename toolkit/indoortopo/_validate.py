@@ -1,5 +1,7 @@
 """Argument checks shared by the public entry points."""
 
+import math
+
 import numpy as np
 
 from .errors import ArgumentError, CancelledError, FloorplanError
@@ -51,6 +53,23 @@ def choice(value, options, name):
     if value not in options:
         raise ArgumentError(f"{name} must be one of {', '.join(map(repr, options))}; got {value!r}")
     return value
+
+
+def number(value, name, *, low=0.0, high=math.inf, allow_none=True):
+    """``value`` as a float in ``[low, high]`` (None passes when ``allow_none``), else ArgumentError."""
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(value) or not low <= value <= high:
+        raise ArgumentError(f"{name} must be a number in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+def count(value, name, low=1):
+    """``value`` as an int of at least ``low`` (no bool), else ArgumentError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ArgumentError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(value)
 
 
 class Progress:

@@ -247,7 +247,7 @@ class RouteInputs(IndoorTopoAlgorithm):
 
     def roomInputs(self, parameters, context, plan, feedback=None):  # noqa: N802
         """The ``rooms`` argument of the routing jobs: None, or the given layer / raster (named)."""
-        from indoortopo.routing._room_input import Named
+        from indoortopo.routing.room_input import Named
 
         from .. import adapter
 

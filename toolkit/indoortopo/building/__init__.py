@@ -17,8 +17,8 @@ Modules: :mod:`~.model` (floors, connectors, the building and its grid),
 adjacency), :mod:`~.router` (routes across floors), :mod:`~.route` (route
 results), :mod:`~.alternatives`, :mod:`~.guidance`, :mod:`~.sample` (the
 bundled sample building).  Hot spots over a building's rooms are statistics:
-:func:`indoortopo.stats.building_hotspots` (also importable from here, its
-old path).
+:func:`indoortopo.stats.building_hotspots` (stats imports building, never
+the other way round).
 
 The building file
 -----------------
@@ -92,7 +92,6 @@ be as open as its landings.  Metres are converted to map units with the
 plan's metres per map unit when known (else a map unit is a metre).
 """
 
-import importlib
 
 from .alternatives import (
     ALTERNATIVE_METHODS,
@@ -125,17 +124,6 @@ __all__ = ["Floor", "Connector", "Building", "Problem", "BuildingRooms", "Buildi
            "ELEVATOR_WAIT", "ELEVATOR_SPEED", "STAIRS_PENALTY", "DEFAULT_WALKING_SPEED",
            "load_building", "validate_building", "read_connectors", "connectors_from_frame",
            "building_rooms", "building_route", "connector_layer", "route_legs_layer",
-           "building_room_graph", "building_hotspots", "floor_summary", "guide_building",
+           "building_room_graph", "guide_building",
            "BuildingInstruction", "BuildingGuidance", "building_alternatives", "BuildingAlternatives",
            "BuildingAlternative", "building_alternatives_layer", "ALTERNATIVE_METHODS", "MAX_SHARING"]
-
-#: Names that moved to :mod:`indoortopo.stats` (hot spots are statistics; stats imports building,
-#: never the other way round), still importable from here for existing scripts and plugins.
-_MOVED_TO_STATS = ("building_hotspots", "floor_summary")
-
-
-def __getattr__(name):
-    """The old path of :data:`_MOVED_TO_STATS` (loads :mod:`indoortopo.stats.building` on use)."""
-    if name in _MOVED_TO_STATS:
-        return getattr(importlib.import_module("indoortopo.stats.building"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

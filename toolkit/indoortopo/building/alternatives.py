@@ -57,7 +57,7 @@ import numpy as np
 
 from .. import _validate
 from .route import _at, Leg, route_legs_layer
-from ..routing.alternatives import _count, _fraction, alternatives, METHODS as FLOOR_METHODS, parse_distinct
+from ..routing.alternatives import alternatives, METHODS as FLOOR_METHODS, parse_distinct
 from ..errors import ArgumentError
 
 __all__ = ["BuildingAlternative", "BuildingAlternatives", "ALTERNATIVE_METHODS", "MAX_SHARING",
@@ -389,12 +389,12 @@ def alternatives_for(br, start, goal, *, k=3, method="penalty-topology", distinc
                      max_stretch=_MAX_STRETCH, max_sharing=MAX_SHARING, max_cost_ratio=None,
                      progress=None):
     """:meth:`BuildingRouter.alternatives` (see :func:`building_alternatives`)."""
-    k = _count(k, "k")
+    k = _validate.count(k, "k")
     _validate.choice(method, ALTERNATIVE_METHODS, "method")
     name, value = parse_distinct(distinct)
-    max_sharing = _fraction(max_sharing, "max_sharing", high=1.0, allow_none=False)
-    max_stretch = _fraction(max_stretch, "max_stretch", low=1.0)
-    max_cost_ratio = _fraction(max_cost_ratio, "max_cost_ratio", low=1.0)
+    max_sharing = _validate.number(max_sharing, "max_sharing", high=1.0, allow_none=False)
+    max_stretch = _validate.number(max_stretch, "max_stretch", low=1.0)
+    max_cost_ratio = _validate.number(max_cost_ratio, "max_cost_ratio", low=1.0)
     prog = _validate.Progress(progress)
     prog(0.0, "searches from the start and the goal")
     a, z = br._points([start, goal], ["start", "goal"])

@@ -63,7 +63,7 @@ def add_arguments(p):
 
 def run(args, progress):
     from .. import io  # lazy: start-up: the command's work, not its parser
-    from ..routing.guidance import _map_format, guidance_dict, guidance_job, render_map  # lazy: start-up: the command's work, not its parser
+    from ..routing.guidance import map_format, guidance_dict, guidance_job, render_map  # lazy: start-up: the command's work, not its parser
 
     start, goal, via = options.points(args)
     if args.max_instructions < 1:
@@ -74,7 +74,7 @@ def run(args, progress):
         io.check_output_path(args.text, "text")
     if args.json:
         io.check_output_path(args.json, "json")
-    fmt = _map_format(args.map)[1] if args.map else None
+    fmt = map_format(args.map)[1] if args.map else None
     progress(0.0, f"reading {args.plan}")
     plan = options.read_plan(args)
     result = guidance_job(plan, start, goal, via=via, max_instructions=args.max_instructions,
@@ -90,7 +90,7 @@ def run(args, progress):
     if args.json:
         written.append(io.write_json(args.json, guidance_dict(g)))
     if image is not None:
-        p, _ = _map_format(args.map)
+        p, _ = map_format(args.map)
         io.write_bytes_atomic(p, image, kind=fmt)
         written.append(p)
     print(g.text, end="")

@@ -239,7 +239,7 @@ def room_options(p):
 
 def rooms(args):
     """``(rooms, room_options)`` for the jobs from the options of :func:`room_options`."""
-    from ..routing._room_input import Named  # lazy: start-up: read when the option is used, not to parse
+    from ..routing.room_input import Named  # lazy: start-up: read when the option is used, not to parse
 
     if args.rooms and args.labels:
         raise ArgumentError("give --rooms or --labels, not both (they are two forms of one result)")

@@ -4,7 +4,7 @@
 and its searches), routes, segments and height profiles, and ``route_job``;
 ``alternatives`` finds K distinct routes, ``guidance`` describes a route in a few
 instructions and draws its schematic map.  Their compiled searches sit beside
-them (``_kernels``, ``_alternatives_kernels``); ``_room_input`` turns the rooms
+them (``_kernels``, ``_alternatives_kernels``); ``room_input`` turns the rooms
 a caller gives (or segments them) into what they need.
 
 Imports: this package may import the core modules, ``indoortopo.io`` and

@@ -255,21 +255,6 @@ def parse_distinct(text):
     return name, _validate.level(tau, "tau")
 
 
-def _fraction(value, name, *, low=0.0, high=math.inf, allow_none=True):
-    if value is None and allow_none:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(value) or not low <= value <= high:
-        raise ArgumentError(f"{name} must be a number in [{low:g}, {high:g}], got {value!r}")
-    return float(value)
-
-
-def _count(value, name, low=1):
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ArgumentError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
-
-
 # ---------------------------------------------------------------------------
 # Workspace (per router, reused between queries)
 # ---------------------------------------------------------------------------
@@ -744,27 +729,27 @@ def alternatives(router, start, goal, *, k=3, method="penalty-topology", distinc
     """
     if not isinstance(router, Router):
         raise ArgumentError(f"router must be an indoortopo.routing.Router, got {type(router).__name__}")
-    k = _count(k, "k")
+    k = _validate.count(k, "k")
     _validate.choice(method, METHODS, "method")
     name, value = parse_distinct(distinct)
     if name == "jaccard" and value is not None:
         jaccard = value
     elif value is not None:
         tau = value
-    jaccard = _fraction(jaccard, "jaccard", high=1.0, allow_none=False)
-    max_stretch = _fraction(max_stretch, "max_stretch", low=1.0)
-    max_sharing = _fraction(max_sharing, "max_sharing", high=1.0)
-    min_local_opt = _fraction(min_local_opt, "min_local_opt", high=1.0)
-    local_t = _fraction(local_t, "local_t", high=1.0, allow_none=False)
-    penalty = _fraction(penalty, "penalty", low=1.0, allow_none=False)
+    jaccard = _validate.number(jaccard, "jaccard", high=1.0, allow_none=False)
+    max_stretch = _validate.number(max_stretch, "max_stretch", low=1.0)
+    max_sharing = _validate.number(max_sharing, "max_sharing", high=1.0)
+    min_local_opt = _validate.number(min_local_opt, "min_local_opt", high=1.0)
+    local_t = _validate.number(local_t, "local_t", high=1.0, allow_none=False)
+    penalty = _validate.number(penalty, "penalty", low=1.0, allow_none=False)
     if penalty <= 1.0 and method.startswith("penalty"):
         raise ArgumentError(f"penalty must be > 1 for method {method!r}, got {penalty}")
-    band = _fraction(band, "band")
-    min_obstacle = _fraction(min_obstacle, "min_obstacle")
-    max_iterations = 4 * k + 2 if max_iterations is None else _count(max_iterations, "max_iterations")
-    patience = _count(patience, "patience", low=0)
-    bound = _fraction(bound, "bound", low=1.0, allow_none=False)
-    max_candidates = _count(max_candidates, "max_candidates")
+    band = _validate.number(band, "band")
+    min_obstacle = _validate.number(min_obstacle, "min_obstacle")
+    max_iterations = 4 * k + 2 if max_iterations is None else _validate.count(max_iterations, "max_iterations")
+    patience = _validate.count(patience, "patience", low=0)
+    bound = _validate.number(bound, "bound", low=1.0, allow_none=False)
+    max_candidates = _validate.count(max_candidates, "max_candidates")
     prog = _validate.Progress(progress)
     tau = router.default_theta if tau is None else _validate.level(tau, "tau")
     px_area = abs(router.transform.determinant)

@@ -940,7 +940,7 @@ _MAP_FORMATS = {".png": "png", ".svg": "svg"}
 _MAX_MAP_PIXELS = 1600
 
 
-def _map_format(path):
+def map_format(path):
     p = Path(path).expanduser()
     fmt = _MAP_FORMATS.get(p.suffix.lower())
     if fmt is None:
@@ -1030,7 +1030,7 @@ def write_map(path, router, route, guidance, *, title=None, dpi=120):
     -------
     pathlib.Path
     """
-    p, fmt = _map_format(path)
+    p, fmt = map_format(path)
     data = render_map(router, route, guidance, fmt=fmt, title=title, dpi=dpi)
     return write_bytes_atomic(p, data, kind=fmt)
 

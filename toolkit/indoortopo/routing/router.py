@@ -45,7 +45,7 @@ from .. import _compile
 from . import _kernels as _rk
 from .. import _validate
 from ..errors import Arg, ArgumentError, FloorplanError, Message
-from ._room_input import plan_rooms
+from .room_input import plan_rooms
 from ..io import Floorplan, memory_check, write_bytes_atomic
 from ..topology.pyramid import Pyramid, contraction_pyramid
 from ..topology.vector import layer_frame, pixel_to_map

@@ -12,7 +12,7 @@ external files: the figures are PNGs embedded as ``data:`` URIs) with
 * with a grid comparison, the grid Gi* map beside the room map.
 
 :func:`write_report` writes it; :func:`save_maps` exports the maps as PNG or
-PDF for slides.  For a building (:func:`indoortopo.building.building_hotspots`),
+PDF for slides.  For a building (:func:`indoortopo.stats.building_hotspots`),
 :func:`render_building_report` / :func:`write_building_report` make one page
 with a section per floor (its Gi* map, counts and hot and cold rooms) and a
 building-wide section (totals per floor, Moran's I over the whole building,
@@ -471,7 +471,7 @@ def _check_building_result(result):
             or not isinstance(params, dict) or "floors" not in params
             or "floor" not in getattr(lay, "columns", ())):
         raise ArgumentError(
-            "result must be the HotspotResult of indoortopo.building.building_hotspots (rooms with "
+            "result must be the HotspotResult of indoortopo.stats.building_hotspots (rooms with "
             f"a floor column), got {type(result).__name__}"
             + ("" if not hasattr(result, "global_stats") else
                " of one floor; write_report makes the report of one floor"))
@@ -503,7 +503,7 @@ def neighbour_pairs(result):
     Parameters
     ----------
     result : indoortopo.stats.HotspotResult
-        From :func:`indoortopo.building.building_hotspots`.
+        From :func:`indoortopo.stats.building_hotspots`.
 
     Returns
     -------
@@ -518,7 +518,7 @@ def neighbour_pairs(result):
     Raises
     ------
     ArgumentError
-        ``result`` is not from :func:`~indoortopo.building.building_hotspots`.
+        ``result`` is not from :func:`~indoortopo.stats.building_hotspots`.
     """
     import pandas as pd
 
@@ -595,7 +595,7 @@ def render_building_report(result, *, brooms=None, title=None):
     Parameters
     ----------
     result : indoortopo.stats.HotspotResult
-        From :func:`indoortopo.building.building_hotspots`.
+        From :func:`indoortopo.stats.building_hotspots`.
     brooms : indoortopo.building.BuildingRooms, optional
         The rooms the hotspots were computed on: the maps then show the
         doors and the connectors, and the vertical pairs name their
@@ -610,14 +610,14 @@ def render_building_report(result, *, brooms=None, title=None):
     Raises
     ------
     ArgumentError
-        ``result`` is not from :func:`~indoortopo.building.building_hotspots`,
+        ``result`` is not from :func:`~indoortopo.stats.building_hotspots`,
         or ``brooms`` has other floors.
 
     Notes
     -----
     A floor's hot and cold rooms are those with ``|gi_bin| >= 2`` (95 %
     confidence or more), as counted by
-    :func:`indoortopo.building.floor_summary`.  Room keys (``"F1:12"``) are
+    :func:`indoortopo.stats.floor_summary`.  Room keys (``"F1:12"``) are
     the floor id and the room's id on its floor (the number on the map);
     ``room_id`` is the room's building-wide number.
     """
@@ -786,7 +786,7 @@ def write_building_report(result, path, *, brooms=None, title=None):
     Parameters
     ----------
     result : indoortopo.stats.HotspotResult
-        From :func:`indoortopo.building.building_hotspots`.
+        From :func:`indoortopo.stats.building_hotspots`.
     path : str or os.PathLike
         ``.html`` or ``.htm`` file in an existing, writable folder.
     brooms : indoortopo.building.BuildingRooms, optional
@@ -807,7 +807,8 @@ def write_building_report(result, path, *, brooms=None, title=None):
 
     Examples
     --------
-    >>> from indoortopo.building import building_hotspots, building_rooms  # doctest: +SKIP
+    >>> from indoortopo.building import building_rooms  # doctest: +SKIP
+    >>> from indoortopo.stats import building_hotspots  # doctest: +SKIP
     >>> brooms = building_rooms(building)  # doctest: +SKIP
     >>> hs = building_hotspots(brooms, events, permutations=999)  # doctest: +SKIP
     >>> write_building_report(hs, "building_hot.html", brooms=brooms)  # doctest: +SKIP

@@ -39,7 +39,7 @@ def _check_plan(plan):
 
 def _vector():
     """:mod:`indoortopo.topology.vector`, imported with its geopandas when a job's layers are first built."""
-    from . import vector
+    from . import vector  # lazy: start-up: vector imports geopandas, needed only for layers
     return vector
 
 

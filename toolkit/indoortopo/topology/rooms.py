@@ -487,7 +487,7 @@ def doors_from_pairs(pairs, lut, n, pyramid):
 
     The public form of what :func:`segment_rooms` does with the component
     tree's border pairs, for rooms made from a label array
-    (:func:`indoortopo.routing._room_input.rooms_from_labels`).
+    (:func:`indoortopo.routing.room_input.rooms_from_labels`).
 
     Parameters
     ----------
