@@ -289,6 +289,11 @@ def _shortest(chords, reach):
     return chords[keep]
 
 
+#: No chords: the (0, 4) int64 array of a plan without openings.
+NO_CHORDS = np.zeros((0, 4), dtype=np.int64)
+NO_CHORDS.setflags(write=False)
+
+
 def cut_openings(free, *, pixel_size, **options):
     """The free mask with every wide opening narrowed to a quarter of its width.
 

@@ -98,6 +98,12 @@ WALL_FILL = 0.3
 LONG_WALL_GAP_M = 1.0
 LONG_WALL_RUN_M = 3.0
 LONG_WALL_FILL = 0.45
+#: Rooms that share at least this part of the smaller one's outline (its border with the clutter inside it
+#: filled in) are one room: pieces of a room cut apart by clutter, or by a line of clutter the long walls took
+#: for a wall, share a long border; rooms joined by a door a short one (a 1 m door of a 3 x 3 m office: 0.08).
+#: The border across the openings' chords (cut between wall ends on purpose) does not count.  Chosen on
+#: rose2-dev Freiburg (0.12-0.2 tried) and held out on Bremen, and the other way round.  None: off.
+OUTLINE_SHARE = 0.15
 
 
 @_pjit
@@ -548,7 +554,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         plan2 = contraction_pyramid(free2)
     else:
         plan2 = pyramid
-    r2 = _rooms.segment_rooms(plan2, method=method, openings=openings, furniture=False, scan=False, **opts)
+    r2, _, _, chords = _rooms._drawing_rooms(plan2, None, method, openings, opts, pixel_size)
     if upright:
         labels = sample_back(r2.labels, free, angle)
     else:
@@ -572,6 +578,13 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         merged = absorb_small(area0, pairs[0], pairs[1], int(ABSORB_M2 / pixel_size ** 2))
     else:
         merged = np.arange(area0.size, dtype=np.int64)
+    if OUTLINE_SHARE is not None:
+        per = outline_perimeter(merged[labels], free, int(merged.max()))
+        cuts = None
+        if chords.shape[0]:
+            cuts = chord_mask(chords, plan2.shape)
+            cuts = sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
+        merged = merge_outlines(merged, pairs, per, OUTLINE_SHARE, cuts)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
     present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
@@ -627,3 +640,134 @@ def islands(rooms, free):
     m = comp > 0
     pairs = np.unique(np.stack([comp[m], part[labels[m]]], axis=1), axis=0)
     return int(np.count_nonzero(np.bincount(pairs[:, 0]) > 1))
+
+
+def outline_perimeter(labels, free, n):
+    """Per room 0..n: pixels of its outline, the border of the room with the clutter inside it filled.
+
+    A blocked component (4-connected, blocked or unknown) that does not touch
+    the image edge and whose free 8-neighbours all belong to one room is
+    clutter inside that room (a desk, a pillar, a sensor shadow), not its
+    wall: it is counted as the room's own, so its rim is not outline.  The
+    outline is then the room's pixels (with that clutter) that have an
+    8-neighbour outside it.
+    """
+    from scipy import ndimage
+
+    blocked = ~np.asarray(free, dtype=bool)
+    comp, m = ndimage.label(blocked)
+    rows, cols = labels.shape
+    lo = np.full(m + 1, np.iinfo(np.int64).max, dtype=np.int64)
+    hi = np.full(m + 1, -1, dtype=np.int64)
+    lab = labels.astype(np.int64)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr == 0 and dc == 0:
+                continue
+            a = comp[max(0, -dr):rows - max(0, dr), max(0, -dc):cols - max(0, dc)]
+            b = lab[max(0, dr):rows - max(0, -dr) + (0 if dr >= 0 else 0), max(0, dc):cols - max(0, -dc)]
+            fb = ~blocked[max(0, dr):rows - max(0, -dr), max(0, dc):cols - max(0, -dc)]
+            sel = (a > 0) & fb
+            np.minimum.at(lo, a[sel], b[sel])
+            np.maximum.at(hi, a[sel], b[sel])
+    edge = np.zeros(m + 1, dtype=bool)
+    edge[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = True
+    hole = (lo == hi) & (lo > 0) & ~edge
+    hole[0] = False
+    owner = np.where(hole, lo, 0)
+    filled = np.where(comp > 0, owner[comp], lab)
+    pad = np.pad(filled, 1)
+    inner = np.ones(filled.shape, dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr or dc:
+                inner &= pad[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols] == filled
+    rim = (filled > 0) & ~inner
+    return np.bincount(filled[rim], minlength=n + 1)[:n + 1]
+
+
+def merge_outlines(lut, pairs, perimeter, share, cuts=None):
+    """Join rooms that share at least ``share`` of the smaller one's outline (see :data:`OUTLINE_SHARE`).
+
+    ``lut`` maps the labels of ``pairs`` (see :func:`label_pairs`) to rooms,
+    ``perimeter`` is the outline of each room (:func:`outline_perimeter`, by
+    room of ``lut``).  The pair sharing the largest part of an outline joins
+    first; the joined room's outline is the two outlines less their shared
+    border, and the pairs are scored again.  Returns the look-up table
+    composed with ``lut``.  ``cuts`` (bool, the plan's shape) marks the
+    openings' chords (:func:`chord_mask`): a border across them is a door
+    cut on purpose, not counted.
+    """
+    import heapq
+
+    a, b, _, p, q, width = pairs
+    ra, rb = lut[a].astype(np.int64), lut[b].astype(np.int64)
+    keep = (ra != rb) & (ra > 0) & (rb > 0)
+    if cuts is not None:
+        wp = np.zeros((cuts.shape[0] + 2, width), dtype=bool)
+        wp[1:-1, 1:-1] = cuts
+        wp = wp.ravel()
+        keep &= ~wp[p] & ~wp[q]
+    ra, rb, p, q = ra[keep], rb[keep], p[keep], q[keep]
+    lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
+    m = int(lut.max()) + 1
+    key = np.r_[lo * m + hi, lo * m + hi]
+    side = np.r_[np.where(ra == lo, p, q), np.where(ra == lo, q, p)]
+    which = np.r_[np.zeros(lo.size, np.int64), np.ones(lo.size, np.int64)]
+    u = np.unique(np.stack([key, which, side], axis=1), axis=0) if key.size else np.zeros((0, 3), np.int64)
+    k, cnt = np.unique(u[:, 0], return_counts=True)
+    border = {}
+    adj = {}
+    for kk, c in zip(k.tolist(), cnt.tolist()):
+        x, y = divmod(kk, m)
+        adj.setdefault(x, {})[y] = c / 2.0
+        adj.setdefault(y, {})[x] = c / 2.0
+    per = perimeter.astype(np.float64).copy()
+    parent = np.arange(m, dtype=np.int64)
+    version = np.zeros(m, dtype=np.int64)
+
+    def score(x, y):
+        return adj[x][y] / max(min(per[x], per[y]), 1.0)
+
+    heap = [(-score(x, y), x, y, 0, 0) for x in adj for y in adj[x] if x < y and score(x, y) >= share]
+    heapq.heapify(heap)
+    while heap:
+        _, x, y, vx, vy = heapq.heappop(heap)
+        if parent[x] != x or parent[y] != y or version[x] != vx or version[y] != vy:
+            continue
+        shared = adj[x].pop(y)
+        del adj[y][x]
+        for z, c in adj.pop(y, {}).items():
+            del adj[z][y]
+            adj[x][z] = adj[z][x] = adj[x].get(z, 0.0) + c
+        parent[y] = x
+        per[x] = per[x] + per[y] - 2.0 * shared
+        version[x] += 1
+        for z in adj[x]:
+            s = score(x, z)
+            if s >= share:
+                heapq.heappush(heap, (-s, min(x, z), max(x, z), version[min(x, z)], version[max(x, z)]))
+    root = parent
+    while True:
+        up = root[root]
+        if (up == root).all():
+            break
+        root = up
+    return root[lut]
+
+
+def chord_mask(chords, shape):
+    """Pixels of the openings' chords (see :func:`indoortopo._openings.cut_plan`), grown by a pixel."""
+    vertical, line, a, b = np.asarray(chords, dtype=np.int64).reshape(-1, 4).T
+    out = np.zeros(shape, dtype=bool)
+    n = b - a + 1
+    if not n.size:
+        return out
+    owner = np.repeat(np.arange(n.size), n)
+    pos = np.arange(owner.size) - np.repeat(np.cumsum(n) - n, n) + a[owner]
+    v = vertical[owner].astype(bool)
+    rr, cc = np.where(v, pos, line[owner]), np.where(v, line[owner], pos)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            out[np.clip(rr + dr, 0, shape[0] - 1), np.clip(cc + dc, 0, shape[1] - 1)] = True
+    return out

@@ -270,20 +270,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
                                        furniture=furniture, options=options, pixel_size=size)
         r = replace(r, notes=notes)
         tree = None  # the labels are the scan's own array
-        segmented = None  # its doors are measured on the turned plan: kept as they are
+        own = True
     else:
-        r = None
-    if r is None:
-        r, segmented = _with_openings(pyramid, method, options, size) if openings else (None, pyramid)
-    own = r is not None  # labels of the cut plan's own tree, not shared with the caller
-    if r is None:
-        if tree is None:  # not before the openings: they segment a cut plan with its own tree
-            tree = component_tree(pyramid)
-        room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
-        r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
-    if segmented is not None:
-        own = own or r.labels is not tree.basins  # never write into the caller's tree
-        r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=own)
+        r, tree, own, _ = _drawing_rooms(pyramid, tree, method, openings, options, size)
     if furniture:
 
         own = own or r.labels is not tree.basins  # never write into the caller's tree
@@ -291,6 +280,27 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         if added.any():
             r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
+
+
+def _drawing_rooms(pyramid, tree, method, openings, options, size):
+    """Rooms of a plan segmented as a drawing, before the furniture.
+
+    Returns (rooms, tree, own, chords): the pyramid's tree (None when the
+    openings segmented a cut plan with its own tree), whether the labels are
+    an array of this call's own (not the caller's tree), and the openings'
+    chords (see :func:`indoortopo._openings.cut_plan`; none without openings).
+    """
+    r, segmented, chords = (_with_openings(pyramid, method, options, size) if openings
+                            else (None, pyramid, _openings.NO_CHORDS))
+    own = r is not None  # labels of the cut plan's own tree, not shared with the caller
+    if r is None:
+        if tree is None:  # not before the openings: they segment a cut plan with its own tree
+            tree = component_tree(pyramid)
+        room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
+        r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
+    own = own or r.labels is not tree.basins  # never write into the caller's tree
+    r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=own)
+    return r, tree, own, chords
 
 
 def _straighten_doorways(r, free, heights, *, in_place):
@@ -340,14 +350,14 @@ def _metres(options, method, what):
 
 
 def _with_openings(pyramid, method, options, pixel_size):
-    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`), and the cut plan.
+    """Rooms of the plan segmented with its wide openings cut (see :func:`segment_rooms`), the cut plan, the chords.
 
-    ``(None, pyramid)`` when there are no openings.
+    ``(None, pyramid, chords)`` when there are no openings.
     """
 
     cut, chords, blocked = _openings.cut_plan(pyramid.free, pixel_size=pixel_size)
     if chords.shape[0] == 0:
-        return None, pyramid
+        return None, pyramid, chords
     rr, cc = _openings.virtual_walls(chords)
     pyr = contraction_pyramid(cut)
     tree = component_tree(pyr)
@@ -361,7 +371,7 @@ def _with_openings(pyramid, method, options, pixel_size):
     _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
     area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
     area = area.astype(np.int64)
-    return replace(r, labels=labels, area=area, walkable=area), pyr
+    return replace(r, labels=labels, area=area, walkable=area), pyr, chords
 
 
 def rooms_from_basins(pyramid, tree, room_of_kernel, *, method="custom", door_mask=None):
