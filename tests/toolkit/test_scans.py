@@ -226,6 +226,72 @@ def test_long_wall_with_door_wide_gaps_splits_a_scan(monkeypatch):
     assert segment_rooms(free, unknown=unknown, pixel_size=0.05).count == 1
 
 
+def desk_row_scan():
+    """A 4.5 x 6 m room (0.05 m pixels) with a row of four 0.75 x 0.5 m desks across it from the left wall,
+    0.6 m apart (a long wall to the scan rules: 62 % occupied, door-wide gaps), and a 1.2 m passage to the
+    right wall."""
+    free = np.zeros((110, 140), bool)
+    free[10:100, 10:130] = True
+    for c0 in (10, 37, 64, 91):
+        free[50:60, c0:c0 + 15] = False
+    return walled_scan(free, np.s_[50:60, 10:130])
+
+
+def test_room_cut_by_a_desk_row_is_one_room(monkeypatch):
+    free, unknown = desk_row_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 1 and r.doors.count == 0
+    assert (r.labels[free] == 1).all() and r.area.sum() == free.sum()
+    monkeypatch.setattr(_scans, "OUTLINE_SHARE", None)  # the long wall alone cuts it in two at the desks
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2 and r.labels[30, 70] != r.labels[80, 70]
+    assert _scans.islands(r, free) == 0
+
+
+def two_halves_and_a_room():
+    """Labels by hand: a 10 x 20 px room cut into halves 1 and 2 (a 10 px border), and room 3 behind a wall,
+    joined to half 2 by a 2 px door."""
+    free = np.zeros((14, 36), bool)
+    free[2:12, 2:33] = True
+    free[2:12, 22] = False
+    free[6:8, 22] = True
+    labels = np.zeros(free.shape, np.int32)
+    labels[2:12, 2:12] = 1
+    labels[2:12, 12:23] = 2
+    labels[2:12, 23:33] = 3
+    labels[~free] = 0
+    return free, labels
+
+
+def test_outline_perimeter_fills_the_clutter_inside_a_room():
+    free, labels = two_halves_and_a_room()
+    np.testing.assert_array_equal(_scans.outline_perimeter(labels, free, 3), [0, 36, 38, 36])
+    free[5:7, 5:7] = False  # a 2 x 2 px desk inside half 1: its rim is not outline
+    labels[~free] = 0
+    np.testing.assert_array_equal(_scans.outline_perimeter(labels, free, 3), [0, 36, 38, 36])
+    free[2:4, 15] = False  # a blocked piece against the outer wall is the wall's: its rim is outline
+    labels[~free] = 0
+    np.testing.assert_array_equal(_scans.outline_perimeter(labels, free, 3), [0, 36, 42, 36])  # 5 new, 1 gone
+
+
+def test_merge_outlines_joins_the_halves_not_the_room_behind_the_door():
+    from indoortopo.pyramid import contraction_pyramid
+
+    free, labels = two_halves_and_a_room()
+    pairs = _scans.label_pairs(labels, contraction_pyramid(free)._padded)
+    per = _scans.outline_perimeter(labels, free, 3)  # halves: border 10 of outline 36 (0.28); door 2 of 36
+    lut = np.arange(4, dtype=np.int64)
+    out = _scans.merge_outlines(lut, pairs, per, 0.15)
+    assert out[0] == 0 and out[1] == out[2] and out[3] != out[2]
+    assert (_scans.merge_outlines(lut, pairs, per, 0.3) == lut).all()  # 0.28 is under 0.3
+    border = np.zeros(free.shape, bool)
+    border[2:12, 11:13] = True
+    # across an opening the openings cut, or along the gaps of a wall the scan rules found, they stay apart
+    assert (_scans.merge_outlines(lut, pairs, per, 0.15, cuts=border) == lut).all()
+    assert (_scans.merge_outlines(lut, pairs, per, 0.15, walls=border, open_share=0.04) == lut).all()
+    assert _scans.merge_outlines(lut, pairs, per, 0.15, walls=border, open_share=0.0)[1] == out[2]
+
+
 # ---------------------------------------------------------------------------
 # turned plans
 # ---------------------------------------------------------------------------

@@ -98,12 +98,16 @@ WALL_FILL = 0.3
 LONG_WALL_GAP_M = 1.0
 LONG_WALL_RUN_M = 3.0
 LONG_WALL_FILL = 0.45
-#: Rooms that share at least this part of the smaller one's outline (its border with the clutter inside it
+#: Rooms that share at least OUTLINE_SHARE of the smaller one's outline (its border with the clutter inside it
 #: filled in) are one room: pieces of a room cut apart by clutter, or by a line of clutter the long walls took
-#: for a wall, share a long border; rooms joined by a door a short one (a 1 m door of a 3 x 3 m office: 0.08).
-#: The border across the openings' chords (cut between wall ends on purpose) does not count.  Chosen on
-#: rose2-dev Freiburg (0.12-0.2 tried) and held out on Bremen, and the other way round.  None: off.
-OUTLINE_SHARE = 0.15
+#: for a wall, share a long border; rooms joined by a door a short one (a 1 m door of a 3 x 3 m office: 0.08;
+#: the offices of the ipa scans with 1-2 m doors: up to 0.10, joined at 0.08 and 0.1).  The border across the
+#: openings' chords (cut between wall ends on purpose) does not count, and at least OUTLINE_OPEN of the outline
+#: must be off the gaps of the dotted and long walls (open floor: a wall seen as dots stays a wall however long
+#: the border through its gaps).  rose2-dev, both buildings, scored 0.08-0.2: lower is better down to 0.08 on
+#: each; 0.12 is the lowest that keeps the ipa scans' rooms apart.  None: off.
+OUTLINE_SHARE = 0.12
+OUTLINE_OPEN = 0.04
 
 
 @_pjit
@@ -584,7 +588,10 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         if chords.shape[0]:
             cuts = chord_mask(chords, plan2.shape)
             cuts = sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
-        merged = merge_outlines(merged, pairs, per, OUTLINE_SHARE, cuts)
+        walls = None
+        if closed is not None:
+            walls = sample_back(closed.astype(np.int32), free, angle) > 0 if upright else closed
+        merged = merge_outlines(merged, pairs, per, OUTLINE_SHARE, cuts, walls, OUTLINE_OPEN)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
     present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
@@ -686,7 +693,7 @@ def outline_perimeter(labels, free, n):
     return np.bincount(filled[rim], minlength=n + 1)[:n + 1]
 
 
-def merge_outlines(lut, pairs, perimeter, share, cuts=None):
+def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_share=0.0):
     """Join rooms that share at least ``share`` of the smaller one's outline (see :data:`OUTLINE_SHARE`).
 
     ``lut`` maps the labels of ``pairs`` (see :func:`label_pairs`) to rooms,
@@ -696,7 +703,10 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None):
     border, and the pairs are scored again.  Returns the look-up table
     composed with ``lut``.  ``cuts`` (bool, the plan's shape) marks the
     openings' chords (:func:`chord_mask`): a border across them is a door
-    cut on purpose, not counted.
+    cut on purpose, not counted.  ``walls`` (bool, the plan's shape) marks
+    the gaps of the dotted and long walls: a pair also needs ``open_share``
+    of the outline off them, on open floor (a wall seen as dots is a wall,
+    however long the border through its gaps).
     """
     import heapq
 
@@ -704,30 +714,35 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None):
     ra, rb = lut[a].astype(np.int64), lut[b].astype(np.int64)
     keep = (ra != rb) & (ra > 0) & (rb > 0)
     if cuts is not None:
-        wp = np.zeros((cuts.shape[0] + 2, width), dtype=bool)
-        wp[1:-1, 1:-1] = cuts
-        wp = wp.ravel()
-        keep &= ~wp[p] & ~wp[q]
-    ra, rb, p, q = ra[keep], rb[keep], p[keep], q[keep]
+        keep &= ~_padded_flat(cuts, width)[p] & ~_padded_flat(cuts, width)[q]
+    shut = np.zeros(p.size, dtype=bool)
+    if walls is not None:
+        wp = _padded_flat(walls, width)
+        shut = wp[p] | wp[q]
+    ra, rb, p, q, shut = ra[keep], rb[keep], p[keep], q[keep], shut[keep]
     lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
     m = int(lut.max()) + 1
-    key = np.r_[lo * m + hi, lo * m + hi]
-    side = np.r_[np.where(ra == lo, p, q), np.where(ra == lo, q, p)]
-    which = np.r_[np.zeros(lo.size, np.int64), np.ones(lo.size, np.int64)]
-    u = np.unique(np.stack([key, which, side], axis=1), axis=0) if key.size else np.zeros((0, 3), np.int64)
-    k, cnt = np.unique(u[:, 0], return_counts=True)
-    border = {}
-    adj = {}
-    for kk, c in zip(k.tolist(), cnt.tolist()):
-        x, y = divmod(kk, m)
-        adj.setdefault(x, {})[y] = c / 2.0
-        adj.setdefault(y, {})[x] = c / 2.0
+    adj = {}  # room -> {neighbour: [border, border on open floor]} (pixels, the mean of both sides)
+    for col, sel in ((0, np.ones(lo.size, dtype=bool)), (1, ~shut)):
+        key = np.r_[lo[sel] * m + hi[sel], lo[sel] * m + hi[sel]]
+        side = np.r_[np.where(ra == lo, p, q)[sel], np.where(ra == lo, q, p)[sel]]
+        which = np.repeat(np.arange(2, dtype=np.int64), int(sel.sum()))
+        if not key.size:
+            continue
+        k, cnt = np.unique(np.unique(np.stack([key, which, side], axis=1), axis=0)[:, 0], return_counts=True)
+        for kk, c in zip(k.tolist(), cnt.tolist()):
+            x, y = divmod(kk, m)
+            e = adj.setdefault(x, {}).setdefault(y, [0.0, 0.0])
+            e[col] = c / 2.0
+            adj.setdefault(y, {})[x] = e
     per = perimeter.astype(np.float64).copy()
     parent = np.arange(m, dtype=np.int64)
     version = np.zeros(m, dtype=np.int64)
 
     def score(x, y):
-        return adj[x][y] / max(min(per[x], per[y]), 1.0)
+        border, free_border = adj[x][y]
+        outline = max(min(per[x], per[y]), 1.0)
+        return border / outline if free_border / outline >= open_share else 0.0
 
     heap = [(-score(x, y), x, y, 0, 0) for x in adj for y in adj[x] if x < y and score(x, y) >= share]
     heapq.heapify(heap)
@@ -735,11 +750,16 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None):
         _, x, y, vx, vy = heapq.heappop(heap)
         if parent[x] != x or parent[y] != y or version[x] != vx or version[y] != vy:
             continue
-        shared = adj[x].pop(y)
+        shared = adj[x].pop(y)[0]
         del adj[y][x]
-        for z, c in adj.pop(y, {}).items():
+        for z, (c, o) in adj.pop(y, {}).items():
             del adj[z][y]
-            adj[x][z] = adj[z][x] = adj[x].get(z, 0.0) + c
+            e = adj[x].get(z)
+            if e is None:
+                adj[x][z] = adj[z][x] = [c, o]
+            else:
+                e[0] += c
+                e[1] += o
         parent[y] = x
         per[x] = per[x] + per[y] - 2.0 * shared
         version[x] += 1
@@ -771,3 +791,10 @@ def chord_mask(chords, shape):
         for dc in (-1, 0, 1):
             out[np.clip(rr + dr, 0, shape[0] - 1), np.clip(cc + dc, 0, shape[1] - 1)] = True
     return out
+
+
+def _padded_flat(mask, width):
+    """``mask`` padded by one pixel (to ``width`` columns, as :func:`label_pairs`), flattened."""
+    out = np.zeros((mask.shape[0] + 2, width), dtype=bool)
+    out[1:-1, 1:-1] = mask
+    return out.ravel()
