@@ -653,35 +653,43 @@ def outline_perimeter(labels, free, n):
     """Per room 0..n: pixels of its outline, the border of the room with the clutter inside it filled.
 
     A blocked component (4-connected, blocked or unknown) that does not touch
-    the image edge and whose free 8-neighbours all belong to one room is
+    the image edge and whose free 4-neighbours all belong to one room is
     clutter inside that room (a desk, a pillar, a sensor shadow), not its
     wall: it is counted as the room's own, so its rim is not outline.  The
     outline is then the room's pixels (with that clutter) that have an
-    8-neighbour outside it.
+    8-neighbour outside it.  Only the box of the labelled pixels (and a
+    pixel around it) is searched: clutter inside a room lies within it.
     """
     from scipy import ndimage
 
-    blocked = ~np.asarray(free, dtype=bool)
+    out = np.zeros(n + 1, dtype=np.int64)
+    rr, cc = np.nonzero(labels.any(axis=1))[0], np.nonzero(labels.any(axis=0))[0]
+    if not rr.size:
+        return out
+    box = np.s_[max(0, rr[0] - 1):rr[-1] + 2, max(0, cc[0] - 1):cc[-1] + 2]
+    lab = np.ascontiguousarray(labels[box], dtype=np.int32)
+    blocked = ~np.asarray(free, dtype=bool)[box]
     comp, m = ndimage.label(blocked)
-    rows, cols = labels.shape
-    lo = np.full(m + 1, np.iinfo(np.int64).max, dtype=np.int64)
-    hi = np.full(m + 1, -1, dtype=np.int64)
-    lab = labels.astype(np.int64)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr == 0 and dc == 0:
-                continue
-            a = comp[max(0, -dr):rows - max(0, dr), max(0, -dc):cols - max(0, dc)]
-            b = lab[max(0, dr):rows - max(0, -dr) + (0 if dr >= 0 else 0), max(0, dc):cols - max(0, -dc)]
-            fb = ~blocked[max(0, dr):rows - max(0, -dr), max(0, dc):cols - max(0, -dc)]
-            sel = (a > 0) & fb
-            np.minimum.at(lo, a[sel], b[sel])
-            np.maximum.at(hi, a[sel], b[sel])
+    rows, cols = lab.shape
+    # per component: count, sum and sum of squares of the labels of its free 4-neighbours
+    count = np.zeros(m + 1)
+    total = np.zeros(m + 1)
+    square = np.zeros(m + 1)
+    for a, b in ((np.s_[1:, :], np.s_[:-1, :]), (np.s_[:-1, :], np.s_[1:, :]),
+                 (np.s_[:, 1:], np.s_[:, :-1]), (np.s_[:, :-1], np.s_[:, 1:])):
+        sel = blocked[a] & ~blocked[b]
+        k = comp[a][sel]
+        v = lab[b][sel].astype(np.float64)
+        count += np.bincount(k, minlength=m + 1)
+        total += np.bincount(k, weights=v, minlength=m + 1)
+        square += np.bincount(k, weights=v * v, minlength=m + 1)
     edge = np.zeros(m + 1, dtype=bool)
     edge[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = True
-    hole = (lo == hi) & (lo > 0) & ~edge
+    # one label only (no spread: count * sum of squares == sum ** 2, exact in float64 for these sizes), not 0
+    hole = (count > 0) & (count * square == total * total) & (total > 0) & ~edge
     hole[0] = False
-    owner = np.where(hole, lo, 0)
+    owner = np.zeros(m + 1, dtype=np.int32)
+    owner[hole] = np.rint(total[hole] / count[hole]).astype(np.int32)
     filled = np.where(comp > 0, owner[comp], lab)
     pad = np.pad(filled, 1)
     inner = np.ones(filled.shape, dtype=bool)
@@ -690,7 +698,7 @@ def outline_perimeter(labels, free, n):
             if dr or dc:
                 inner &= pad[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols] == filled
     rim = (filled > 0) & ~inner
-    return np.bincount(filled[rim], minlength=n + 1)[:n + 1]
+    return np.bincount(filled[rim], minlength=n + 1)[:n + 1].astype(np.int64)
 
 
 def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_share=0.0):
