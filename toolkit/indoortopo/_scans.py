@@ -48,6 +48,11 @@ So on a scan the room step (:func:`segment_scan`)
    ``Rooms.unassigned``.  Rays that hang off a room are merged into the room
    they come from by the merge rules (a ray is a pocket of height 1 next to
    the room's peak).
+5. joins the pieces of one room (:func:`merge_outlines`): two rooms that
+   share at least :data:`OUTLINE_SHARE` of the smaller one's outline (its
+   border with the clutter inside it filled in, :func:`outline_perimeter`)
+   are one room, when :data:`OUTLINE_OPEN` of that outline is off the wall
+   gaps of step 2 and the border does not cross the openings' chords.
 
 Doors are then found on the plan itself, from the boundaries of the labels,
 with the same door lines as every other method.
