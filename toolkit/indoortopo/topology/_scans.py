@@ -48,6 +48,11 @@ So on a scan the room step (:func:`segment_scan`)
    ``Rooms.unassigned``.  Rays that hang off a room are merged into the room
    they come from by the merge rules (a ray is a pocket of height 1 next to
    the room's peak).
+5. joins the pieces of one room (:func:`merge_outlines`): two rooms that
+   share at least :data:`OUTLINE_SHARE` of the smaller one's outline (its
+   border with the clutter inside it filled in, :func:`outline_perimeter`)
+   are one room, when :data:`OUTLINE_OPEN` of that outline is off the wall
+   gaps of step 2 and the border does not cross the openings' chords.
 
 Doors are then found on the plan itself, from the boundaries of the labels,
 with the same door lines as every other method.
@@ -98,6 +103,16 @@ WALL_FILL = 0.3
 LONG_WALL_GAP_M = 1.0
 LONG_WALL_RUN_M = 3.0
 LONG_WALL_FILL = 0.45
+#: Rooms that share at least OUTLINE_SHARE of the smaller one's outline (its border with the clutter inside it
+#: filled in) are one room: pieces of a room cut apart by clutter, or by a line of clutter the long walls took
+#: for a wall, share a long border; rooms joined by a door a short one (a 1 m door of a 3 x 3 m office: 0.08;
+#: the offices of the ipa scans with 1-2 m doors: up to 0.10, joined at 0.08 and 0.1).  The border across the
+#: openings' chords (cut between wall ends on purpose) does not count, and at least OUTLINE_OPEN of the outline
+#: must be off the gaps of the dotted and long walls (open floor: a wall seen as dots stays a wall however long
+#: the border through its gaps).  rose2-dev, both buildings, scored 0.08-0.2: lower is better down to 0.08 on
+#: each; 0.12 is the lowest that keeps the ipa scans' rooms apart.  None: off.
+OUTLINE_SHARE = 0.12
+OUTLINE_OPEN = 0.04
 
 
 @_pjit
@@ -548,7 +563,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         plan2 = contraction_pyramid(free2)
     else:
         plan2 = pyramid
-    r2 = _rooms.segment_rooms(plan2, method=method, openings=openings, furniture=False, scan=False, **opts)
+    r2, _, _, chords = _rooms._drawing_rooms(plan2, None, method, openings, opts, pixel_size)
     if upright:
         labels = sample_back(r2.labels, free, angle)
     else:
@@ -572,6 +587,16 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
         merged = absorb_small(area0, pairs[0], pairs[1], int(ABSORB_M2 / pixel_size ** 2))
     else:
         merged = np.arange(area0.size, dtype=np.int64)
+    if OUTLINE_SHARE is not None:
+        per = outline_perimeter(merged[labels], free, int(merged.max()))
+        cuts = None
+        if chords.shape[0]:
+            cuts = chord_mask(chords, plan2.shape)
+            cuts = sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
+        walls = None
+        if closed is not None:
+            walls = sample_back(closed.astype(np.int32), free, angle) > 0 if upright else closed
+        merged = merge_outlines(merged, pairs, per, OUTLINE_SHARE, cuts, walls, OUTLINE_OPEN)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
     present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
@@ -627,3 +652,162 @@ def islands(rooms, free):
     m = comp > 0
     pairs = np.unique(np.stack([comp[m], part[labels[m]]], axis=1), axis=0)
     return int(np.count_nonzero(np.bincount(pairs[:, 0]) > 1))
+
+
+def outline_perimeter(labels, free, n):
+    """Per room 0..n: pixels of its outline, the border of the room with the clutter inside it filled.
+
+    A blocked component (4-connected, blocked or unknown) that does not touch
+    the image edge and whose free 4-neighbours all belong to one room is
+    clutter inside that room (a desk, a pillar, a sensor shadow), not its
+    wall: it is counted as the room's own, so its rim is not outline.  The
+    outline is then the room's pixels (with that clutter) that have an
+    8-neighbour outside it.  Only the box of the labelled pixels (and a
+    pixel around it) is searched: clutter inside a room lies within it.
+    """
+    from scipy import ndimage
+
+    out = np.zeros(n + 1, dtype=np.int64)
+    rr, cc = np.nonzero(labels.any(axis=1))[0], np.nonzero(labels.any(axis=0))[0]
+    if not rr.size:
+        return out
+    box = np.s_[max(0, rr[0] - 1):rr[-1] + 2, max(0, cc[0] - 1):cc[-1] + 2]
+    lab = np.ascontiguousarray(labels[box], dtype=np.int32)
+    blocked = ~np.asarray(free, dtype=bool)[box]
+    comp, m = ndimage.label(blocked)
+    rows, cols = lab.shape
+    # per component: count, sum and sum of squares of the labels of its free 4-neighbours
+    count = np.zeros(m + 1)
+    total = np.zeros(m + 1)
+    square = np.zeros(m + 1)
+    for a, b in ((np.s_[1:, :], np.s_[:-1, :]), (np.s_[:-1, :], np.s_[1:, :]),
+                 (np.s_[:, 1:], np.s_[:, :-1]), (np.s_[:, :-1], np.s_[:, 1:])):
+        sel = blocked[a] & ~blocked[b]
+        k = comp[a][sel]
+        v = lab[b][sel].astype(np.float64)
+        count += np.bincount(k, minlength=m + 1)
+        total += np.bincount(k, weights=v, minlength=m + 1)
+        square += np.bincount(k, weights=v * v, minlength=m + 1)
+    edge = np.zeros(m + 1, dtype=bool)
+    edge[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = True
+    # one label only (no spread: count * sum of squares == sum ** 2, exact in float64 for these sizes), not 0
+    hole = (count > 0) & (count * square == total * total) & (total > 0) & ~edge
+    hole[0] = False
+    owner = np.zeros(m + 1, dtype=np.int32)
+    owner[hole] = np.rint(total[hole] / count[hole]).astype(np.int32)
+    filled = np.where(comp > 0, owner[comp], lab)
+    pad = np.pad(filled, 1)
+    inner = np.ones(filled.shape, dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr or dc:
+                inner &= pad[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols] == filled
+    rim = (filled > 0) & ~inner
+    return np.bincount(filled[rim], minlength=n + 1)[:n + 1].astype(np.int64)
+
+
+def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_share=0.0):
+    """Join rooms that share at least ``share`` of the smaller one's outline (see :data:`OUTLINE_SHARE`).
+
+    ``lut`` maps the labels of ``pairs`` (see :func:`label_pairs`) to rooms,
+    ``perimeter`` is the outline of each room (:func:`outline_perimeter`, by
+    room of ``lut``).  The pair sharing the largest part of an outline joins
+    first; the joined room's outline is the two outlines less their shared
+    border, and the pairs are scored again.  Returns the look-up table
+    composed with ``lut``.  ``cuts`` (bool, the plan's shape) marks the
+    openings' chords (:func:`chord_mask`): a border across them is a door
+    cut on purpose, not counted.  ``walls`` (bool, the plan's shape) marks
+    the gaps of the dotted and long walls: a pair also needs ``open_share``
+    of the outline off them, on open floor (a wall seen as dots is a wall,
+    however long the border through its gaps).
+    """
+    import heapq
+
+    a, b, _, p, q, width = pairs
+    ra, rb = lut[a].astype(np.int64), lut[b].astype(np.int64)
+    keep = (ra != rb) & (ra > 0) & (rb > 0)
+    if cuts is not None:
+        keep &= ~_padded_flat(cuts, width)[p] & ~_padded_flat(cuts, width)[q]
+    shut = np.zeros(p.size, dtype=bool)
+    if walls is not None:
+        wp = _padded_flat(walls, width)
+        shut = wp[p] | wp[q]
+    ra, rb, p, q, shut = ra[keep], rb[keep], p[keep], q[keep], shut[keep]
+    lo, hi = np.minimum(ra, rb), np.maximum(ra, rb)
+    m = int(lut.max()) + 1
+    adj = {}  # room -> {neighbour: [border, border on open floor]} (pixels, the mean of both sides)
+    for col, sel in ((0, np.ones(lo.size, dtype=bool)), (1, ~shut)):
+        key = np.r_[lo[sel] * m + hi[sel], lo[sel] * m + hi[sel]]
+        side = np.r_[np.where(ra == lo, p, q)[sel], np.where(ra == lo, q, p)[sel]]
+        which = np.repeat(np.arange(2, dtype=np.int64), int(sel.sum()))
+        if not key.size:
+            continue
+        k, cnt = np.unique(np.unique(np.stack([key, which, side], axis=1), axis=0)[:, 0], return_counts=True)
+        for kk, c in zip(k.tolist(), cnt.tolist()):
+            x, y = divmod(kk, m)
+            e = adj.setdefault(x, {}).setdefault(y, [0.0, 0.0])
+            e[col] = c / 2.0
+            adj.setdefault(y, {})[x] = e
+    per = perimeter.astype(np.float64).copy()
+    parent = np.arange(m, dtype=np.int64)
+    version = np.zeros(m, dtype=np.int64)
+
+    def score(x, y):
+        border, free_border = adj[x][y]
+        outline = max(min(per[x], per[y]), 1.0)
+        return border / outline if free_border / outline >= open_share else 0.0
+
+    heap = [(-score(x, y), x, y, 0, 0) for x in adj for y in adj[x] if x < y and score(x, y) >= share]
+    heapq.heapify(heap)
+    while heap:
+        _, x, y, vx, vy = heapq.heappop(heap)
+        if parent[x] != x or parent[y] != y or version[x] != vx or version[y] != vy:
+            continue
+        shared = adj[x].pop(y)[0]
+        del adj[y][x]
+        for z, (c, o) in adj.pop(y, {}).items():
+            del adj[z][y]
+            e = adj[x].get(z)
+            if e is None:
+                adj[x][z] = adj[z][x] = [c, o]
+            else:
+                e[0] += c
+                e[1] += o
+        parent[y] = x
+        per[x] = per[x] + per[y] - 2.0 * shared
+        version[x] += 1
+        for z in adj[x]:
+            s = score(x, z)
+            if s >= share:
+                heapq.heappush(heap, (-s, min(x, z), max(x, z), version[min(x, z)], version[max(x, z)]))
+    root = parent
+    while True:
+        up = root[root]
+        if (up == root).all():
+            break
+        root = up
+    return root[lut]
+
+
+def chord_mask(chords, shape):
+    """Pixels of the openings' chords (see :func:`indoortopo._openings.cut_plan`), grown by a pixel."""
+    vertical, line, a, b = np.asarray(chords, dtype=np.int64).reshape(-1, 4).T
+    out = np.zeros(shape, dtype=bool)
+    n = b - a + 1
+    if not n.size:
+        return out
+    owner = np.repeat(np.arange(n.size), n)
+    pos = np.arange(owner.size) - np.repeat(np.cumsum(n) - n, n) + a[owner]
+    v = vertical[owner].astype(bool)
+    rr, cc = np.where(v, pos, line[owner]), np.where(v, line[owner], pos)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            out[np.clip(rr + dr, 0, shape[0] - 1), np.clip(cc + dc, 0, shape[1] - 1)] = True
+    return out
+
+
+def _padded_flat(mask, width):
+    """``mask`` padded by one pixel (to ``width`` columns, as :func:`label_pairs`), flattened."""
+    out = np.zeros((mask.shape[0] + 2, width), dtype=bool)
+    out[1:-1, 1:-1] = mask
+    return out.ravel()
