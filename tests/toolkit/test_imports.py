@@ -55,8 +55,7 @@ KNOWN_CYCLES = {
         "closed plan (mutual recursion); _scans is being reworked in another step",
 }
 
-#: Modules whose function-level imports are not checked for a reason yet: being edited in other
-#: steps of issue 21 (io, jobs, the kernels and their registry).
+#: Modules whose function-level imports are not checked (none: every one says why it waits).
 UNCHECKED = ()
 
 

@@ -276,7 +276,7 @@ def test_outline_perimeter_fills_the_clutter_inside_a_room():
 
 
 def test_merge_outlines_joins_the_halves_not_the_room_behind_the_door():
-    from indoortopo.pyramid import contraction_pyramid
+    from indoortopo.topology.pyramid import contraction_pyramid
 
     free, labels = two_halves_and_a_room()
     pairs = _scans.label_pairs(labels, contraction_pyramid(free)._padded)

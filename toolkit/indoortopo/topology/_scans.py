@@ -64,6 +64,9 @@ from types import SimpleNamespace
 import numba as nb
 import numpy as np
 
+from . import _kernels, _methods, _openings
+from .pyramid import contraction_pyramid
+
 __all__ = []
 
 _jit = nb.njit(cache=True, nogil=True)
@@ -425,8 +428,6 @@ def label_pairs(labels, padded_height):
     padded flat indices p (in a) and q (in b), and the padded width; the pairs
     come from :func:`indoortopo.topology._kernels.basin_boundaries`, as the tree's do.
     """
-    from . import _kernels
-
     rows, cols = labels.shape
     lp = np.zeros((rows + 2, cols + 2), dtype=np.int32)
     lp[1:-1, 1:-1] = labels
@@ -521,7 +522,7 @@ def scan_options(method, options, pixel_size=None):
 
     With ``pixel_size`` (metres) the persistence is :data:`PERSISTENCE_M` in layers.
     """
-    from . import _methods, rooms
+    from . import rooms  # lazy: rooms imports _scans on a scan; the mutual recursion (see test_imports)
 
     if rooms.METHODS.get(method) is _methods.merge_kernels:
         layers = PERSISTENCE
@@ -540,8 +541,7 @@ def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixe
     note : str
         What was done, for the progress output.
     """
-    from . import _openings, rooms as _rooms
-    from .pyramid import contraction_pyramid
+    from . import rooms as _rooms  # lazy: rooms imports _scans on a scan; the mutual recursion (see test_imports)
 
     free = pyramid.free
     angle, agreement = wall_angle(free)
@@ -790,7 +790,7 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_sha
 
 
 def chord_mask(chords, shape):
-    """Pixels of the openings' chords (see :func:`indoortopo._openings.cut_plan`), grown by a pixel."""
+    """Pixels of the openings' chords (see :func:`indoortopo.topology._openings.cut_plan`), grown by a pixel."""
     vertical, line, a, b = np.asarray(chords, dtype=np.int64).reshape(-1, 4).T
     out = np.zeros(shape, dtype=bool)
     n = b - a + 1

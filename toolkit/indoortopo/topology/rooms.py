@@ -289,7 +289,7 @@ def _drawing_rooms(pyramid, tree, method, openings, options, size):
     Returns (rooms, tree, own, chords): the pyramid's tree (None when the
     openings segmented a cut plan with its own tree), whether the labels are
     an array of this call's own (not the caller's tree), and the openings'
-    chords (see :func:`indoortopo._openings.cut_plan`; none without openings).
+    chords (see :func:`indoortopo.topology._openings.cut_plan`; none without openings).
     """
     r, segmented, chords = (_with_openings(pyramid, method, options, size) if openings
                             else (None, pyramid, _openings.NO_CHORDS))
