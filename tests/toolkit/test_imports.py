@@ -48,16 +48,6 @@ FLAT = {"building": "building", "_building_": "building", "_align": "building", 
         "report": "stats", "_positioning_names": "positioning", "batch": "batch", "cli": "cli",
         "_cli_": "cli"}
 
-#: Cycles reported, not yet broken: {modules: why}.  Each must still exist (delete it when fixed).
-KNOWN_CYCLES = {
-    frozenset({"indoortopo.topology.rooms", "indoortopo.topology._scans"}):
-        "segment_rooms(scan=True) calls _scans.segment_scan, which calls segment_rooms on the "
-        "closed plan (mutual recursion); _scans is being reworked in another step",
-}
-
-#: Modules whose function-level imports are not checked (none: every one says why it waits).
-UNCHECKED = ()
-
 
 def layer(name):
     """The layer of module ``name`` (None: a module the rule does not know, which fails a test)."""
@@ -272,7 +262,7 @@ def test_imports_point_down_the_layers():
 
 def test_no_private_names_across_layers():
     _, graph = _graph()
-    bad = [v for v in private_across(graph, _all_names())]
+    bad = private_across(graph, _all_names())
     assert not bad, ("private names imported from another layer (make them public, or move the code "
                      "to the layer that owns them):\n" + "\n".join(bad))
 
@@ -280,7 +270,7 @@ def test_no_private_names_across_layers():
 def test_no_import_cycles():
     _, graph = _graph()
     edges = {m: {t for t, *_ in imps} for m, imps in graph.items()}
-    cycles = [c for c in _cycles(edges) if frozenset(c) not in KNOWN_CYCLES]
+    cycles = _cycles(edges)
     report = []
     for comp in cycles:
         inside = set(comp)
@@ -291,19 +281,10 @@ def test_no_import_cycles():
     assert not cycles, "import cycles:\n" + "\n".join(report)
 
 
-def test_known_cycles_still_exist():
-    _, graph = _graph()
-    edges = {m: {t for t, *_ in imps} for m, imps in graph.items()}
-    found = {frozenset(c) for c in _cycles(edges)}
-    gone = [sorted(c) for c in KNOWN_CYCLES if c not in found]
-    assert not gone, f"cycles broken, remove them from KNOWN_CYCLES: {gone}"
-
-
 def test_function_level_imports_say_why():
     """An in-package import inside a function is there for start-up time, and says so."""
     _, graph = _graph()
     bare = [f"{m}:{line}: {src.strip()}" for m, imps in graph.items()
-            if not (m + ".").startswith(tuple(u if u.endswith("_") else u + "." for u in UNCHECKED))
             for t, line, inner, src in imps if inner and LAZY not in src]
     assert not bare, ("in-package imports inside functions without a '# lazy: <reason>' comment "
                       "(move them to the top, or say why they wait):\n" + "\n".join(bare))

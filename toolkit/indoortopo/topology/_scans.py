@@ -12,7 +12,7 @@ A scan differs from a drawing in three ways that matter to the pyramid:
 * laser rays fan out into unknown space through doors and gaps, and leave
   isolated slivers of free pixels.
 
-So on a scan the room step (:func:`segment_scan`)
+So on a scan the room step (``rooms._segment_scan``, which calls the steps here)
 
 1. finds the dominant wall direction (the angle, modulo 90 degrees, of the
    gradient of the free mask at the pixels on both sides of its border, averaged as
@@ -59,13 +59,11 @@ with the same door lines as every other method.
 """
 
 import math
-from types import SimpleNamespace
 
 import numba as nb
 import numpy as np
 
-from . import _kernels, _methods, _openings
-from .pyramid import contraction_pyramid
+from . import _kernels
 
 __all__ = []
 
@@ -515,112 +513,6 @@ def absorb_small(area, a, b, max_pixels, rounds=3):
         w = np.bincount(inv.ravel(), weights=w, minlength=key.size).astype(np.int64)
         a, b = key // m, key % m
     return total
-
-
-def scan_options(method, options, pixel_size=None):
-    """The method options of a scan: the merge method gets :data:`PERSISTENCE` and :data:`CONTACT` unless set.
-
-    With ``pixel_size`` (metres) the persistence is :data:`PERSISTENCE_M` in layers.
-    """
-    from . import rooms  # lazy: rooms imports _scans on a scan; the mutual recursion (see test_imports)
-
-    if rooms.METHODS.get(method) is _methods.merge_kernels:
-        layers = PERSISTENCE
-        if pixel_size is not None and PERSISTENCE_M is not None:
-            layers = max(1, int(round(PERSISTENCE_M / pixel_size)))
-        return {"persistence": layers, "contact": CONTACT, **options}
-    return dict(options)
-
-
-def segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixel_size):
-    """Rooms of a scan (see the module notes); ``segment_rooms`` has validated the arguments.
-
-    Returns
-    -------
-    rooms : Rooms
-    note : str
-        What was done, for the progress output.
-    """
-    from . import rooms as _rooms  # lazy: rooms imports _scans on a scan; the mutual recursion (see test_imports)
-
-    free = pyramid.free
-    angle, agreement = wall_angle(free)
-    upright = abs(angle) >= MIN_SKEW_DEG and agreement >= MIN_AGREEMENT
-    opts = scan_options(method, options, pixel_size)
-    free2 = turn(free, angle) if upright else free
-    closed = None
-    if WALL_GAP_M is not None and pixel_size is not None:
-        occupied = ~free if unknown is None else ~free & ~unknown
-        occ2 = turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
-        closed = wall_gaps(free2, occ2, pixel_size, WALL_GAP_M)
-        if LONG_WALL_GAP_M is not None:
-            closed |= wall_gaps(free2, occ2, pixel_size, LONG_WALL_GAP_M, LONG_WALL_RUN_M, LONG_WALL_FILL)
-        if not closed.any():
-            closed = None
-    if closed is not None:
-        plan2 = contraction_pyramid(free2 & ~closed)
-    elif upright:
-        plan2 = contraction_pyramid(free2)
-    else:
-        plan2 = pyramid
-    r2, _, _, chords = _rooms._drawing_rooms(plan2, None, method, openings, opts, pixel_size)
-    if upright:
-        labels = sample_back(r2.labels, free, angle)
-    else:
-        labels = np.array(r2.labels, dtype=np.int32, copy=True)
-    if upright or closed is not None:
-        rr, cc = np.nonzero(free & (labels == 0))
-        if rr.size:
-            _openings.fill_from_neighbours(labels, free, rr.astype(np.int64), cc.astype(np.int64))
-    dropped = 0
-    if pixel_size is not None:
-        limit = int(FRAGMENT_M2 / pixel_size ** 2)
-        if unknown is not None:
-            frag = ray_fragments(free, unknown, limit)
-            dropped = int(np.count_nonzero(frag))
-            labels[frag] = 0
-    # one pass of boundary pairs, before the small pieces merge: the merge
-    # works on its table and the doors take the pairs whose rooms still differ
-    pairs = label_pairs(labels, pyramid._padded)
-    area0 = np.bincount(labels.ravel(), minlength=r2.count + 1)
-    if pixel_size is not None:
-        merged = absorb_small(area0, pairs[0], pairs[1], int(ABSORB_M2 / pixel_size ** 2))
-    else:
-        merged = np.arange(area0.size, dtype=np.int64)
-    if OUTLINE_SHARE is not None:
-        per = outline_perimeter(merged[labels], free, int(merged.max()))
-        cuts = None
-        if chords.shape[0]:
-            cuts = chord_mask(chords, plan2.shape)
-            cuts = sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
-        walls = None
-        if closed is not None:
-            walls = sample_back(closed.astype(np.int32), free, angle) > 0 if upright else closed
-        merged = merge_outlines(merged, pairs, per, OUTLINE_SHARE, cuts, walls, OUTLINE_OPEN)
-    unassigned = int(np.count_nonzero(free & (labels == 0)))
-    # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
-    present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
-    old = np.flatnonzero(present) + 1
-    lut = np.zeros(r2.count + 1, dtype=np.int32)
-    lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
-    lut = lut[merged]
-    labels = lut[labels]
-    n = int(old.size)
-    kernels = tuple(r2.kernels[k - 1] for k in old)
-    area, top, at = _room_stats(labels, pyramid.height, n, nb.get_num_threads())
-    area = area[1:]
-    max_height = top[1:].astype(np.int32)
-    rep = np.stack([at[1:] // labels.shape[1], at[1:] % labels.shape[1]], axis=1).astype(np.int64)
-    doors = _rooms._doors(SimpleNamespace(_pairs=pairs), lut, n, pyramid._mask, pyramid._padded)
-    result = _rooms.Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
-                          kernel_level=max_height - 1, kernels=kernels, doors=doors, method=method,
-                          walkable=area, unassigned=unassigned)
-    note = "scan"
-    if upright:
-        note += f", walls {angle:.1f} degrees off the axes: segmented upright"
-    if dropped:
-        note += f", {dropped} px of ray fragments left unassigned"
-    return result, note
 
 
 def islands(rooms, free):

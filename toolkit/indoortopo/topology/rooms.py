@@ -9,9 +9,10 @@ else (labels, doors, adjacency) is shared by all methods.
 import inspect
 from dataclasses import dataclass, replace
 
+import numba as nb
 import numpy as np
 
-from . import _bands, _doorways, _kernels, _methods, _openings
+from . import _bands, _doorways, _kernels, _methods, _openings, _scans
 from .. import _validate
 from ._furniture import assign_furniture
 from .clean import _pixel_size
@@ -263,11 +264,9 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
     if scan:
-        from . import _scans  # lazy: scans only; _scans imports rooms back (a cycle kept, see test_imports)
-
         if size is None and options.get("pixel_size") is not None:
             size = _metres(options, method, "scan")
-        r, notes = _scans.segment_scan(pyramid, unknown, method=method, openings=openings,
+        r, notes = _segment_scan(pyramid, unknown, method=method, openings=openings,
                                        furniture=furniture, options=options, pixel_size=size)
         r = replace(r, notes=notes)
         tree = None  # the labels are the scan's own array
@@ -519,3 +518,105 @@ def doors_from_pairs(pairs, lut, n, pyramid):
     """
     from types import SimpleNamespace
     return _doors(SimpleNamespace(_pairs=pairs), lut, n, pyramid._mask, pyramid._padded)
+
+
+def _scan_options(method, options, pixel_size=None):
+    """The method options of a scan: the merge method gets :data:`_scans.PERSISTENCE` and :data:`_scans.CONTACT` unless set.
+
+    With ``pixel_size`` (metres) the persistence is :data:`_scans.PERSISTENCE_M` in layers.
+    """
+    if METHODS.get(method) is _methods.merge_kernels:
+        layers = _scans.PERSISTENCE
+        if pixel_size is not None and _scans.PERSISTENCE_M is not None:
+            layers = max(1, int(round(_scans.PERSISTENCE_M / pixel_size)))
+        return {"persistence": layers, "contact": _scans.CONTACT, **options}
+    return dict(options)
+
+
+def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixel_size):
+    """Rooms of a scan (see the notes of :mod:`indoortopo.topology._scans`); ``segment_rooms`` has validated the arguments.
+
+    Returns
+    -------
+    rooms : Rooms
+    note : str
+        What was done, for the progress output.
+    """
+    free = pyramid.free
+    angle, agreement = _scans.wall_angle(free)
+    upright = abs(angle) >= _scans.MIN_SKEW_DEG and agreement >= _scans.MIN_AGREEMENT
+    opts = _scan_options(method, options, pixel_size)
+    free2 = _scans.turn(free, angle) if upright else free
+    closed = None
+    if _scans.WALL_GAP_M is not None and pixel_size is not None:
+        occupied = ~free if unknown is None else ~free & ~unknown
+        occ2 = _scans.turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
+        closed = _scans.wall_gaps(free2, occ2, pixel_size, _scans.WALL_GAP_M)
+        if _scans.LONG_WALL_GAP_M is not None:
+            closed |= _scans.wall_gaps(free2, occ2, pixel_size, _scans.LONG_WALL_GAP_M, _scans.LONG_WALL_RUN_M, _scans.LONG_WALL_FILL)
+        if not closed.any():
+            closed = None
+    if closed is not None:
+        plan2 = contraction_pyramid(free2 & ~closed)
+    elif upright:
+        plan2 = contraction_pyramid(free2)
+    else:
+        plan2 = pyramid
+    r2, _, _, chords = _drawing_rooms(plan2, None, method, openings, opts, pixel_size)
+    if upright:
+        labels = _scans.sample_back(r2.labels, free, angle)
+    else:
+        labels = np.array(r2.labels, dtype=np.int32, copy=True)
+    if upright or closed is not None:
+        rr, cc = np.nonzero(free & (labels == 0))
+        if rr.size:
+            _openings.fill_from_neighbours(labels, free, rr.astype(np.int64), cc.astype(np.int64))
+    dropped = 0
+    if pixel_size is not None:
+        limit = int(_scans.FRAGMENT_M2 / pixel_size ** 2)
+        if unknown is not None:
+            frag = _scans.ray_fragments(free, unknown, limit)
+            dropped = int(np.count_nonzero(frag))
+            labels[frag] = 0
+    # one pass of boundary pairs, before the small pieces merge: the merge
+    # works on its table and the doors take the pairs whose rooms still differ
+    pairs = _scans.label_pairs(labels, pyramid._padded)
+    area0 = np.bincount(labels.ravel(), minlength=r2.count + 1)
+    if pixel_size is not None:
+        merged = _scans.absorb_small(area0, pairs[0], pairs[1], int(_scans.ABSORB_M2 / pixel_size ** 2))
+    else:
+        merged = np.arange(area0.size, dtype=np.int64)
+    if _scans.OUTLINE_SHARE is not None:
+        per = _scans.outline_perimeter(merged[labels], free, int(merged.max()))
+        cuts = None
+        if chords.shape[0]:
+            cuts = _scans.chord_mask(chords, plan2.shape)
+            cuts = _scans.sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
+        walls = None
+        if closed is not None:
+            walls = _scans.sample_back(closed.astype(np.int32), free, angle) > 0 if upright else closed
+        merged = _scans.merge_outlines(merged, pairs, per, _scans.OUTLINE_SHARE, cuts, walls, _scans.OUTLINE_OPEN)
+    unassigned = int(np.count_nonzero(free & (labels == 0)))
+    # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
+    present = np.bincount(merged, weights=area0, minlength=r2.count + 1)[1:] > 0
+    old = np.flatnonzero(present) + 1
+    lut = np.zeros(r2.count + 1, dtype=np.int32)
+    lut[old] = np.arange(1, old.size + 1, dtype=np.int32)
+    lut = lut[merged]
+    labels = lut[labels]
+    n = int(old.size)
+    kernels = tuple(r2.kernels[k - 1] for k in old)
+    area, top, at = _scans._room_stats(labels, pyramid.height, n, nb.get_num_threads())
+    area = area[1:]
+    max_height = top[1:].astype(np.int32)
+    rep = np.stack([at[1:] // labels.shape[1], at[1:] % labels.shape[1]], axis=1).astype(np.int64)
+    doors = doors_from_pairs(pairs, lut, n, pyramid)
+    result = Rooms(labels=labels, count=n, rep=rep, area=area, max_height=max_height,
+                          kernel_level=max_height - 1, kernels=kernels, doors=doors, method=method,
+                          walkable=area, unassigned=unassigned)
+    note = "scan"
+    if upright:
+        note += f", walls {angle:.1f} degrees off the axes: segmented upright"
+    if dropped:
+        note += f", {dropped} px of ray fragments left unassigned"
+    return result, note
