@@ -12,14 +12,8 @@ import pytest
 from indoortopo.building import sample as bs
 from indoortopo import io, stats
 from indoortopo.stats import report
-from indoortopo.building import (
-    Building,
-    building_hotspots,
-    building_room_graph,
-    building_rooms,
-    floor_summary,
-    load_building,
-)
+from indoortopo.building import Building, building_room_graph, building_rooms, load_building
+from indoortopo.stats import building_hotspots, floor_summary
 from indoortopo.cli import main
 from indoortopo.errors import ArgumentError, OutputPathError
 

@@ -42,7 +42,7 @@ def _dotted_names():
     names = set(re.findall(r"`(indoortopo(?:\.\w+)+)", DESIGN))
     subpackages = "|".join(p.rstrip("/") for p in _on_disk() if p.endswith("/"))
     names |= {f"indoortopo.{m}" for m in re.findall(rf"`((?:{subpackages})(?:\.\w+)+)", DESIGN)}
-    return sorted(names)
+    return sorted(n for n in names if not n.endswith(".py"))
 
 
 @pytest.mark.parametrize("name", _dotted_names())
@@ -59,8 +59,23 @@ def test_quoted_names_import(name):
     pytest.fail(f"DESIGN.md quotes {name}, which does not import")
 
 
+def _rows():
+    """{subpackage folder: its package-map row's text}."""
+    section = DESIGN.split("## Package map", 1)[1].split("\n## ", 1)[0]
+    return {m.group(1): m.group(0) for m in re.finditer(r"^\| `(\w+/)` \|.*$", section, re.M)}
+
+
 def _paths():
-    return sorted(set(re.findall(r"`((?:[\w.]+/)*\w+\.py)`", DESIGN)))
+    """Quoted ``….py`` paths: a bare name in a package-map row is a file of that row's subpackage."""
+    out = set()
+    for folder, row in _rows().items():
+        out |= {f"toolkit/indoortopo/{folder}{p}" for p in re.findall(r"`(\w+\.py)`", row)}
+        out |= {f"toolkit/indoortopo/{p}" for p in re.findall(r"`(\w+/\w+\.py)`", row)}
+    rest = DESIGN
+    for row in _rows().values():
+        rest = rest.replace(row, "")
+    out |= set(re.findall(r"`((?:[\w.]+/)*\w+\.py)`", rest))
+    return sorted(out)
 
 
 @pytest.mark.parametrize("path", _paths())

@@ -9,8 +9,7 @@ names ``x`` when ``x`` is a module, else the package).  A package's
 
 The rule (DESIGN.md, issue #21): each module belongs to a layer, by its
 top-level name under ``indoortopo`` (``indoortopo.routing.router`` is in
-``routing``; modules of the old flat layout such as ``_building_core`` are
-named by their prefix, see :func:`layer`), and a module imports only from its
+``routing``, see :func:`layer`), and a module imports only from its
 own layer or lower ones::
 
     core < io < evaluate < topology < routing < building < stats = positioning = batch < cli < __main__
@@ -42,11 +41,6 @@ RANKS = {"core": 0, "io": 1, "evaluate": 2, "topology": 3, "routing": 4, "buildi
 CORE = {"errors", "synthetic", "_validate", "_compile", "_aliases"}
 #: Private modules every layer may import (package-wide internals).
 SHARED_PRIVATE = {"indoortopo._validate", "indoortopo._compile"}
-#: Modules of the old flat layout, not yet moved into their subpackage by the other steps of issue
-#: 21 (arch-pkgs: building, stats, positioning, batch; arch-cli: the CLI): their layer by name.
-FLAT = {"building": "building", "_building_": "building", "_align": "building", "stats": "stats",
-        "report": "stats", "_positioning_names": "positioning", "batch": "batch", "cli": "cli",
-        "_cli_": "cli"}
 
 
 def layer(name):
@@ -61,9 +55,6 @@ def layer(name):
         return "core"
     if top in RANKS:
         return top
-    for prefix, lay in FLAT.items():
-        if top == prefix or prefix.endswith("_") and top.startswith(prefix):
-            return lay
     return None
 
 
@@ -244,14 +235,14 @@ def test_rule_checks_find_what_they_should():
     assert private_across(graph, names) == [
         "indoortopo.routing.router:7 imports the private module indoortopo.topology._kernels",
         "indoortopo.routing.router:9 imports the private indoortopo.topology.rooms._doors"]
-    assert layer("indoortopo._building_core") == "building" and layer("indoortopo.cli.route") == "cli"
+    assert layer("indoortopo.building.route") == "building" and layer("indoortopo.cli.route") == "cli"
     assert layer("indoortopo.topology._kernels") == "topology" and layer("indoortopo.errors") == "core"
     assert layer("indoortopo.nope") is None
 
 
 def test_every_module_has_a_layer():
     unknown = [m for m in _modules() if layer(m) is None]
-    assert not unknown, f"modules without a layer (add them to RANKS, CORE or FLAT): {unknown}"
+    assert not unknown, f"modules without a layer (add them to RANKS or CORE): {unknown}"
 
 
 def test_imports_point_down_the_layers():
