@@ -217,7 +217,7 @@ def test_graph_reads_function_level_and_relative_imports():
     assert {"indoortopo.routing.router", "indoortopo.routing._alternatives_kernels", "indoortopo.io"} <= top
     inner = {t for t, _, inner, _ in graph["indoortopo.building.rooms"] if inner}
     assert "indoortopo.topology.jobs" in inner  # building_rooms loads the rooms stage on use
-    assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.classifier"]}
+    assert "indoortopo.positioning._features" in {t for t, *_ in graph["indoortopo.positioning.training"]}
 
 
 def test_rule_checks_find_what_they_should():

@@ -348,7 +348,7 @@ def test_importing_positioning_does_not_load_scikit_learn():
     import subprocess
     import sys
     code = ("import sys, indoortopo.positioning as P; print(P.CV_GROUPS, 'sklearn' in sys.modules); "
-            "P.RoomModel; print('sklearn' in sys.modules)")
+            "P.train_room_classifier; print('sklearn' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["('track',", "'cluster',", "'none')", "False", "True"]
 

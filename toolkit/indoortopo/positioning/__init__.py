@@ -35,13 +35,16 @@ the extracted rooms as classes.  This module gives the whole workflow:
 * The HTML report (:func:`indoortopo.positioning.report.write_report`) and the
   simulator (:mod:`indoortopo.positioning.simulate`) live in submodules.
 
-Modules: :mod:`~indoortopo.positioning.classifier` (everything above; loads
-scikit-learn), :mod:`~indoortopo.positioning.report`,
+Modules: :mod:`~indoortopo.positioning.fingerprints`,
+:mod:`~indoortopo.positioning.rooms` (room layer, labels),
+:mod:`~indoortopo.positioning.validation` (groups, folds, scores, baselines),
+:mod:`~indoortopo.positioning.training`, :mod:`~indoortopo.positioning.model`
+(saved models, prediction), :mod:`~indoortopo.positioning.report`,
 :mod:`~indoortopo.positioning.simulate`; the option names
 (:data:`SCALINGS`, :data:`CV_GROUPS`, :data:`CLASSIFIER_NAMES`) come from a
 scikit-learn-free module, so importing this package (the CLI's help, the QGIS
 dialogs) does not load scikit-learn: the other public names load
-:mod:`~indoortopo.positioning.classifier` on first use.  Saved models pickle
+their submodule on first use.  Saved models pickle
 :class:`~indoortopo.positioning._features.RSSIFeatures` by that path, which
 must not move.
 """
@@ -83,16 +86,27 @@ __all__ = [
 MODEL_FORMAT = "indoortopo.positioning.RoomModel/1"
 
 
+#: Submodule of every name loaded on first use (they load scikit-learn, pandas and geopandas).
+_HOMES = {
+    **dict.fromkeys(["AccessPointMismatchError", "OutsideRoomsWarning", "Fingerprints", "read_fingerprints",
+                     "fingerprints_from_frame"], "fingerprints"),
+    **dict.fromkeys(["RoomsLayer", "read_rooms", "rooms_layer", "LabelledFingerprints", "label_fingerprints"],
+                    "rooms"),
+    **dict.fromkeys(["cv_groups", "grouped_folds", "Scores", "room_scores", "Baseline"], "validation"),
+    **dict.fromkeys(["RoomModel", "load_model", "Prediction", "predict_rooms"], "model"),
+    **dict.fromkeys(["TrainingResult", "train_room_classifier"], "training"),
+    **dict.fromkeys(["CLASSIFIERS", "RSSIFeatures"], "_features"),
+}
+
+
 def __getattr__(name):
-    """The other public names (and ``RSSIFeatures``, ...), from :mod:`.classifier` on first use (start-up time of the CLI and QGIS)."""
-    if not name.startswith("_") and name != "classifier":
-        # lazy: loads scikit-learn, pandas and geopandas; only the names used need them
-        classifier = importlib.import_module(f"{__name__}.classifier")
-        if hasattr(classifier, name):
-            value = getattr(classifier, name)
-            globals()[name] = value
-            return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    """The names of :data:`_HOMES`, from their submodule on first use (start-up time of the CLI and QGIS)."""
+    module = _HOMES.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)  # lazy: scikit-learn on use
+    globals()[name] = value
+    return value
 
 
 def __dir__():

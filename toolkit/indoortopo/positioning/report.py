@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from .. import io
-from .classifier import TrainingResult
+from .training import TrainingResult
 from ..errors import ArgumentError
 
 __all__ = ["report_html", "write_report", "figures"]

@@ -45,7 +45,7 @@ from .._validate import Progress, coord
 from ..errors import ArgumentError
 from ..io import Floorplan
 from ..topology.vector import local_crs, pixel_to_map
-from .classifier import Fingerprints
+from .fingerprints import Fingerprints
 
 __all__ = ["SimulatedSurvey", "simulate_survey", "count_walls", "place_access_points"]
 
