@@ -78,6 +78,15 @@ def first_runs(tmp_path_factory):
     return tmp, cache, rooms, compiled
 
 
+@pytest.fixture(scope="module")
+def compiled_only(tmp_path_factory):
+    """A cache that only ``indoortopo compile`` filled (as the QGIS plugin's background compile does)."""
+    cache = tmp_path_factory.mktemp("compiled-only") / "cache"
+    done = _run(["-m", "indoortopo", "compile"], cache)
+    assert done.returncode == 0, done.stderr
+    return cache
+
+
 @pytest.mark.slow
 def test_first_run_says_it_compiles(first_runs):
     _, _, rooms, _ = first_runs
@@ -91,12 +100,14 @@ def test_first_run_says_it_compiles(first_runs):
 
 
 @pytest.mark.slow
-def test_compile_command_compiles_every_kernel(first_runs):
+def test_compile_command_compiles_every_kernel(first_runs, compiled_only):
+    """Every job after ``indoortopo compile`` alone: no kernel compiled again (a signature in KERNELS
+    that is not the one the job calls with, e.g. another array layout, is a miss here)."""
     tmp, cache, rooms, compiled = first_runs
     assert compiled.returncode == 0, compiled.stderr
     rest = len(_compile.kernel_names()) - len(_compile.kernel_names(["rooms"]))
     assert f"compiling {rest} of {len(_compile.kernel_names())} kernels" in compiled.stderr
-    check = _run(["-c", _CHECK, SAMPLE], cache)
+    check = _run(["-c", _CHECK, SAMPLE], compiled_only)
     assert check.returncode == 0, check.stderr
     out = json.loads(check.stdout.splitlines()[-1])
     assert out["cold"] == []

@@ -74,9 +74,9 @@ KERNELS = {
     },
     "topology._furniture": {
         "_candidates": "(boolean[:, ::1], int64, boolean[:, ::1], int64[::1], int64[::1], int64, int64, int64)",
-        "_pieces": "(int32[:, :], boolean[:, ::1], int64[::1], int64[::1], int64, int32[::1], int32[::1],"
+        "_pieces": "(int32[:, ::1], boolean[:, ::1], int64[::1], int64[::1], int64, int32[::1], int32[::1],"
                    " int32[::1], int64[::1])",
-        "_paint": "(int32[:, :], int32[::1], int32[::1], int32[::1], int64)",
+        "_paint": "(int32[:, ::1], int32[::1], int32[::1], int32[::1], int64)",
     },
     "topology._trace": {
         "trace_rings": "(int32[:, ::1], int64, boolean)",

@@ -228,6 +228,7 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     ([[1, 1], [1, 1]], 0, 0)
     """
     limit = max(1, int(round(run_m / pixel_size)))
+    labels = np.ascontiguousarray(labels)  # the one layout the kernels are compiled for (no copy when it is)
     free = np.ascontiguousarray(free, dtype=bool)
     cand = np.zeros(free.shape, dtype=bool)  # numpy's zeroed pages: only the candidates are touched
     first = np.empty(free.shape[0], dtype=np.int64)
