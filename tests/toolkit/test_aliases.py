@@ -1,7 +1,4 @@
-"""Old module paths (before the subpackages of issue #21) still import, lazily, as the same modules.
-
-restructure: keep-file -- the restructuring script leaves this file as it is.
-"""
+"""Old module paths (before the subpackages of issue #21) still import, lazily, as the same modules."""
 
 import importlib
 import importlib.util

@@ -10,8 +10,6 @@ so a monkeypatch or an ``isinstance`` through either path sees the same thing.
 (``import indoortopo`` imports none of them.)  New code should use the new paths; the README's examples do.  Only modules
 are aliased: ``indoortopo.routing`` is itself still a package that re-exports
 its router's public names.
-
-restructure: keep-file (the old paths here are meant)
 """
 
 import importlib

@@ -106,6 +106,12 @@ class Message(str):
         return "".join(p if not isinstance(p, Arg) else (spell(p) or str(p)) for p in self.parts)
 
 
+def _message(exc):
+    """The :class:`Message` of an exception raised with one, else None."""
+    message = exc.args[0] if len(exc.args) == 1 else None
+    return message if isinstance(message, Message) else None
+
+
 def render(exc, spell):
     """``str(exc)`` with the arguments it names spelled by ``spell(arg) -> str or None``.
 
@@ -113,8 +119,8 @@ def render(exc, spell):
     it has no name for keeps its Python spelling, and so does a message made
     of plain text.
     """
-    message = exc.args[0] if len(exc.args) == 1 else None
-    return message.render(spell) if isinstance(message, Message) else str(exc)
+    message = _message(exc)
+    return message.render(spell) if message is not None else str(exc)
 
 
 class IndoorTopoError(Exception):
@@ -123,8 +129,8 @@ class IndoorTopoError(Exception):
     @property
     def arguments(self):
         """The arguments the message names as :class:`Arg` references (see :class:`Message`)."""
-        message = self.args[0] if len(self.args) == 1 else None
-        return message.arguments if isinstance(message, Message) else ()
+        message = _message(self)
+        return message.arguments if message is not None else ()
 
 
 class InputFileError(IndoorTopoError, FileNotFoundError):

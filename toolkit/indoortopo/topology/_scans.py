@@ -619,7 +619,8 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_sha
     ra, rb = lut[a].astype(np.int64), lut[b].astype(np.int64)
     keep = (ra != rb) & (ra > 0) & (rb > 0)
     if cuts is not None:
-        keep &= ~_padded_flat(cuts, width)[p] & ~_padded_flat(cuts, width)[q]
+        cp = _padded_flat(cuts, width)
+        keep &= ~cp[p] & ~cp[q]
     shut = np.zeros(p.size, dtype=bool)
     if walls is not None:
         wp = _padded_flat(walls, width)
