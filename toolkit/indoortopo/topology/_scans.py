@@ -546,6 +546,65 @@ def islands(rooms, free):
     return int(np.count_nonzero(np.bincount(pairs[:, 0]) > 1))
 
 
+@_jit
+def _outline(comp, m, lab, r0, c0, n):
+    """The outline pixels per room 0..n of :func:`outline_perimeter`, from the blocked components ``comp`` (1..m).
+
+    ``comp`` is the box of the plan at (``r0``, ``c0``) of ``lab``.  A
+    component is a room's clutter when every free 4-neighbour of it has
+    that room's label (nonzero) and it does not touch the box's edge; the
+    outline pixels are those of the rooms so filled with an 8-neighbour
+    (the box's outside counts as 0) of another value.
+    """
+    rows, cols = comp.shape
+    lo = np.full(m + 1, np.iinfo(np.int32).max, dtype=np.int64)
+    hi = np.full(m + 1, -1, dtype=np.int64)
+    edge = np.zeros(m + 1, dtype=np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            k = comp[r, c]
+            if k == 0:
+                continue
+            if r == 0 or c == 0 or r == rows - 1 or c == cols - 1:
+                edge[k] = True
+            for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                y, x = r + dr, c + dc
+                if 0 <= y < rows and 0 <= x < cols and comp[y, x] == 0:
+                    v = lab[r0 + y, c0 + x]
+                    if v < lo[k]:
+                        lo[k] = v
+                    if v > hi[k]:
+                        hi[k] = v
+    owner = np.zeros(m + 1, dtype=np.int64)
+    for k in range(1, m + 1):
+        if hi[k] > 0 and lo[k] == hi[k] and not edge[k]:
+            owner[k] = hi[k]
+    # the filled labels, three rows at a time, a zero column either side
+    buf = np.zeros((3, cols + 2), dtype=np.int64)
+    out = np.zeros(n + 1, dtype=np.int64)
+    for r in range(-1, rows):
+        nxt = r + 1
+        row = buf[(nxt + 1) % 3]
+        if nxt < rows:
+            for c in range(cols):
+                k = comp[nxt, c]
+                row[c + 1] = owner[k] if k > 0 else lab[r0 + nxt, c0 + c]
+        else:
+            row[:] = 0
+        if r < 0:
+            continue
+        up, mid, down = buf[r % 3], buf[(r + 1) % 3], buf[(r + 2) % 3]
+        for c in range(1, cols + 1):
+            v = mid[c]
+            if v <= 0:
+                continue
+            if (up[c - 1] != v or up[c] != v or up[c + 1] != v or mid[c - 1] != v or mid[c + 1] != v
+                    or down[c - 1] != v or down[c] != v or down[c + 1] != v):
+                if v <= n:
+                    out[v] += 1
+    return out
+
+
 def outline_perimeter(labels, free, n):
     """Per room 0..n: pixels of its outline, the border of the room with the clutter inside it filled.
 
@@ -559,43 +618,14 @@ def outline_perimeter(labels, free, n):
     """
     from scipy import ndimage
 
-    out = np.zeros(n + 1, dtype=np.int64)
+    labels = np.ascontiguousarray(labels, dtype=np.int32)
     rr, cc = np.nonzero(labels.any(axis=1))[0], np.nonzero(labels.any(axis=0))[0]
     if not rr.size:
-        return out
-    box = np.s_[max(0, rr[0] - 1):rr[-1] + 2, max(0, cc[0] - 1):cc[-1] + 2]
-    lab = np.ascontiguousarray(labels[box], dtype=np.int32)
-    blocked = ~np.asarray(free, dtype=bool)[box]
-    comp, m = ndimage.label(blocked)
-    rows, cols = lab.shape
-    # per component: count, sum and sum of squares of the labels of its free 4-neighbours
-    count = np.zeros(m + 1)
-    total = np.zeros(m + 1)
-    square = np.zeros(m + 1)
-    for a, b in ((np.s_[1:, :], np.s_[:-1, :]), (np.s_[:-1, :], np.s_[1:, :]),
-                 (np.s_[:, 1:], np.s_[:, :-1]), (np.s_[:, :-1], np.s_[:, 1:])):
-        sel = blocked[a] & ~blocked[b]
-        k = comp[a][sel]
-        v = lab[b][sel].astype(np.float64)
-        count += np.bincount(k, minlength=m + 1)
-        total += np.bincount(k, weights=v, minlength=m + 1)
-        square += np.bincount(k, weights=v * v, minlength=m + 1)
-    edge = np.zeros(m + 1, dtype=bool)
-    edge[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = True
-    # one label only (no spread: count * sum of squares == sum ** 2, exact in float64 for these sizes), not 0
-    hole = (count > 0) & (count * square == total * total) & (total > 0) & ~edge
-    hole[0] = False
-    owner = np.zeros(m + 1, dtype=np.int32)
-    owner[hole] = np.rint(total[hole] / count[hole]).astype(np.int32)
-    filled = np.where(comp > 0, owner[comp], lab)
-    pad = np.pad(filled, 1)
-    inner = np.ones(filled.shape, dtype=bool)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if dr or dc:
-                inner &= pad[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols] == filled
-    rim = (filled > 0) & ~inner
-    return np.bincount(filled[rim], minlength=n + 1)[:n + 1].astype(np.int64)
+        return np.zeros(n + 1, dtype=np.int64)
+    r0, c0 = max(0, rr[0] - 1), max(0, cc[0] - 1)
+    box = np.s_[r0:rr[-1] + 2, c0:cc[-1] + 2]
+    comp, m = ndimage.label(~np.asarray(free, dtype=bool)[box], output=np.int32)
+    return _outline(comp, int(m), labels, int(r0), int(c0), int(n))
 
 
 def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_share=0.0):

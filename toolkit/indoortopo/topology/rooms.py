@@ -587,7 +587,7 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
     else:
         merged = np.arange(area0.size, dtype=np.int64)
     if _scans.OUTLINE_SHARE is not None:
-        per = _scans.outline_perimeter(merged[labels], free, int(merged.max()))
+        per = _scans.outline_perimeter(merged.astype(np.int32)[labels], free, int(merged.max()))
         cuts = None
         if chords.shape[0]:
             cuts = _scans.chord_mask(chords, plan2.shape)

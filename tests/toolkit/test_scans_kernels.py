@@ -1,0 +1,84 @@
+"""The scan steps' compiled kernels against the numpy code they replaced (small random plans).
+
+Each reference below is the step's former implementation, kept literally:
+the kernels must give the same results, bit for bit.
+"""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+
+from indoortopo.topology import _scans
+
+
+def outline_perimeter_numpy(labels, free, n):
+    """The former :func:`_scans.outline_perimeter` (numpy passes over the box)."""
+    out = np.zeros(n + 1, dtype=np.int64)
+    rr, cc = np.nonzero(labels.any(axis=1))[0], np.nonzero(labels.any(axis=0))[0]
+    if not rr.size:
+        return out
+    box = np.s_[max(0, rr[0] - 1):rr[-1] + 2, max(0, cc[0] - 1):cc[-1] + 2]
+    lab = np.ascontiguousarray(labels[box], dtype=np.int32)
+    blocked = ~np.asarray(free, dtype=bool)[box]
+    comp, m = ndimage.label(blocked)
+    rows, cols = lab.shape
+    count = np.zeros(m + 1)
+    total = np.zeros(m + 1)
+    square = np.zeros(m + 1)
+    for a, b in ((np.s_[1:, :], np.s_[:-1, :]), (np.s_[:-1, :], np.s_[1:, :]),
+                 (np.s_[:, 1:], np.s_[:, :-1]), (np.s_[:, :-1], np.s_[:, 1:])):
+        sel = blocked[a] & ~blocked[b]
+        k = comp[a][sel]
+        v = lab[b][sel].astype(np.float64)
+        count += np.bincount(k, minlength=m + 1)
+        total += np.bincount(k, weights=v, minlength=m + 1)
+        square += np.bincount(k, weights=v * v, minlength=m + 1)
+    edge = np.zeros(m + 1, dtype=bool)
+    edge[np.r_[comp[0], comp[-1], comp[:, 0], comp[:, -1]]] = True
+    hole = (count > 0) & (count * square == total * total) & (total > 0) & ~edge
+    hole[0] = False
+    owner = np.zeros(m + 1, dtype=np.int32)
+    owner[hole] = np.rint(total[hole] / count[hole]).astype(np.int32)
+    filled = np.where(comp > 0, owner[comp], lab)
+    pad = np.pad(filled, 1)
+    inner = np.ones(filled.shape, dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr or dc:
+                inner &= pad[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols] == filled
+    rim = (filled > 0) & ~inner
+    return np.bincount(filled[rim], minlength=n + 1)[:n + 1].astype(np.int64)
+
+
+def random_rooms(seed, shape, density, n_rooms):
+    """A random free mask and room labels on it: blocks of rooms, some free pixels unlabelled."""
+    rng = np.random.default_rng(seed)
+    free = rng.random(shape) > density
+    blocks = rng.integers(0, n_rooms + 1, size=(shape[0] // 4 + 1, shape[1] // 4 + 1))
+    labels = np.kron(blocks, np.ones((4, 4), dtype=np.int64))[:shape[0], :shape[1]].astype(np.int32)
+    labels[~free] = 0
+    return free, labels
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rows=st.integers(1, 30), cols=st.integers(1, 30),
+       density=st.sampled_from([0.05, 0.2, 0.4, 0.7]), n_rooms=st.integers(0, 6))
+def test_outline_perimeter_is_the_numpy_one(seed, rows, cols, density, n_rooms):
+    free, labels = random_rooms(seed, (rows, cols), density, n_rooms)
+    for n in (n_rooms, max(0, n_rooms - 2)):  # a smaller n drops the higher rooms, as bincount()[:n + 1] did
+        np.testing.assert_array_equal(_scans.outline_perimeter(labels, free, n),
+                                      outline_perimeter_numpy(labels, free, n))
+
+
+def test_outline_perimeter_fills_clutter_in_a_room_not_at_its_wall():
+    free = np.ones((12, 12), dtype=bool)
+    free[0], free[-1], free[:, 0], free[:, -1] = False, False, False, False
+    free[5:7, 5:7] = False  # clutter inside room 1
+    labels = np.where(free, 1, 0).astype(np.int32)
+    # the room is 10 x 10 inside the wall: its outline is its 36 border pixels, the clutter's rim is not
+    np.testing.assert_array_equal(_scans.outline_perimeter(labels, free, 1), [0, 36])
+    labels[1:11, 6:11] = np.where(free[1:11, 6:11], 2, 0)  # the clutter now borders rooms 1 and 2: a wall
+    got = _scans.outline_perimeter(labels, free, 2)
+    np.testing.assert_array_equal(got, outline_perimeter_numpy(labels, free, 2))
+    assert got[1] > 20 and got[2] > 20
