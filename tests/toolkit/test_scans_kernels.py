@@ -82,3 +82,40 @@ def test_outline_perimeter_fills_clutter_in_a_room_not_at_its_wall():
     got = _scans.outline_perimeter(labels, free, 2)
     np.testing.assert_array_equal(got, outline_perimeter_numpy(labels, free, 2))
     assert got[1] > 20 and got[2] > 20
+
+
+def ray_fragments_numpy(free, unknown, max_pixels):
+    """The former :func:`_scans.ray_fragments` (component sizes by bincount, the small ones' pixels searched)."""
+    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
+    size = np.bincount(comp.ravel(), minlength=n + 1)
+    small = size <= max_pixels
+    small[0] = False
+    hit = np.zeros(n + 1, dtype=bool)
+    for r, c in zip(*np.nonzero(small[comp])):
+        if unknown[max(0, r - 1):r + 2, max(0, c - 1):c + 2].any():
+            hit[comp[r, c]] = True
+    return hit[comp]
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rows=st.integers(1, 25), cols=st.integers(1, 25),
+       density=st.sampled_from([0.3, 0.5, 0.7]), max_pixels=st.integers(0, 12))
+def test_ray_fragments_is_the_numpy_one(seed, rows, cols, density, max_pixels):
+    rng = np.random.default_rng(seed)
+    free = rng.random((rows, cols)) > density
+    unknown = ~free & (rng.random((rows, cols)) < 0.5)
+    np.testing.assert_array_equal(_scans.ray_fragments(free, unknown, max_pixels),
+                                  ray_fragments_numpy(free, unknown, max_pixels))
+
+
+def test_ray_fragments_only_small_pieces_by_unknown_space():
+    free = np.zeros((8, 12), dtype=bool)
+    free[1:3, 1:3] = True  # 4 px next to unknown space: a fragment
+    free[5:7, 1:3] = True  # 4 px, no unknown neighbour: kept
+    free[1:7, 6:11] = True  # 30 px next to unknown space: too large
+    unknown = np.zeros_like(free)
+    unknown[0, 0] = unknown[0, 8] = True
+    want = np.zeros_like(free)
+    want[1:3, 1:3] = True
+    np.testing.assert_array_equal(_scans.ray_fragments(free, unknown, 4), want)
+    np.testing.assert_array_equal(_scans.ray_fragments(free, unknown, 3), np.zeros_like(free))

@@ -372,32 +372,37 @@ def sample_back(labels2, free, angle):
 
 
 @_jit
-def _touching(rr, cc, comp, unknown, hit):
-    """``hit[comp[p]] = True`` for every pixel p = (rr, cc) with an unknown 8-neighbour."""
-    rows, cols = unknown.shape
-    for j in range(rr.shape[0]):
-        r, c = rr[j], cc[j]
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                y, x = r + dr, c + dc
-                if 0 <= y < rows and 0 <= x < cols and unknown[y, x]:
-                    hit[comp[r, c]] = True
+def _fragments(comp, n, max_pixels, unknown, out):
+    """``out`` = the pixels of the components 1..n of ``comp`` of at most ``max_pixels`` pixels with an unknown 8-neighbour."""
+    rows, cols = comp.shape
+    size = np.zeros(n + 1, dtype=np.int64)
+    for r in range(rows):
+        for c in range(cols):
+            size[comp[r, c]] += 1
+    hit = np.zeros(n + 1, dtype=np.bool_)
+    for r in range(rows):
+        for c in range(cols):
+            k = comp[r, c]
+            if k == 0 or hit[k] or size[k] > max_pixels:
+                continue
+            for y in range(max(0, r - 1), min(rows, r + 2)):
+                for x in range(max(0, c - 1), min(cols, c + 2)):
+                    if unknown[y, x]:
+                        hit[k] = True
+    for r in range(rows):
+        for c in range(cols):
+            if hit[comp[r, c]]:
+                out[r, c] = True
 
 
 def ray_fragments(free, unknown, max_pixels):
     """Mask of the free components of at most ``max_pixels`` pixels that touch ``unknown`` (8-connected)."""
     from scipy import ndimage
 
-    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
-    size = np.bincount(comp.ravel(), minlength=n + 1)
-    small = size <= max_pixels
-    small[0] = False
-    if not small.any():
-        return np.zeros(free.shape, dtype=bool)
-    rr, cc = np.nonzero(small[comp])
-    hit = np.zeros(n + 1, dtype=np.bool_)
-    _touching(rr.astype(np.int64), cc.astype(np.int64), comp, np.ascontiguousarray(unknown), hit)
-    return hit[comp]
+    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool), output=np.int32)
+    out = np.zeros(free.shape, dtype=bool)
+    _fragments(comp, int(n), int(max_pixels), np.ascontiguousarray(unknown, dtype=bool), out)
+    return out
 
 
 @_pjit
@@ -665,7 +670,15 @@ def merge_outlines(lut, pairs, perimeter, share, cuts=None, walls=None, open_sha
         which = np.repeat(np.arange(2, dtype=np.int64), int(sel.sum()))
         if not key.size:
             continue
-        k, cnt = np.unique(np.unique(np.stack([key, which, side], axis=1), axis=0)[:, 0], return_counts=True)
+        # the distinct (key, which, side) triples per key: one int64 code each when it fits (a 1-D sort, much
+        # faster than unique rows)
+        span = int(side.max()) + 1
+        if (int(key.max()) * 2 + 2) * span < 2 ** 62:
+            code = np.unique((key * 2 + which) * span + side) // (2 * span)
+            starts = np.flatnonzero(np.r_[True, code[1:] != code[:-1]])
+            k, cnt = code[starts], np.diff(np.r_[starts, code.size])
+        else:
+            k, cnt = np.unique(np.unique(np.stack([key, which, side], axis=1), axis=0)[:, 0], return_counts=True)
         for kk, c in zip(k.tolist(), cnt.tolist()):
             x, y = divmod(kk, m)
             e = adj.setdefault(x, {}).setdefault(y, [0.0, 0.0])
