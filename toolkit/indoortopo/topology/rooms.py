@@ -533,6 +533,35 @@ def _scan_options(method, options, pixel_size=None):
     return dict(options)
 
 
+#: Pixels of blocked margin kept below and right of the known pixels of a scan's (turned) plan (see :func:`_scan_window`).
+_SCAN_MARGIN = 16
+
+
+def _scan_window(known):
+    """The plan of a scan (turned, or its walls closed) up to :data:`_SCAN_MARGIN` pixels past its last ``known`` row and column (slices).
+
+    Past them the plan is blocked, and the steps on it (heights, component
+    tree, openings, door lines, dotted walls) see the image edge as blocked
+    too, so the plan cut there gives the same rooms as the whole canvas (a
+    turned plan's canvas has empty corners, and scans hold wide margins of
+    unknown space).  The first rows and columns stay: the door lines are
+    measured in float pixel coordinates, which a shift of the origin would
+    round differently.
+    """
+    rows = np.flatnonzero(known.any(axis=1))
+    if not rows.size:
+        return np.s_[:, :]
+    cols = np.flatnonzero(known.any(axis=0))
+    return np.s_[:rows[-1] + 1 + _SCAN_MARGIN, :cols[-1] + 1 + _SCAN_MARGIN]
+
+
+def _on_canvas(a, shape, win):
+    """``a`` (the window ``win`` of a plan of ``shape``) on the whole plan, zero outside: a new int32 or bool array."""
+    out = np.zeros(shape, dtype=np.bool_ if a.dtype == np.bool_ else np.int32)
+    out[win] = a
+    return out
+
+
 def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pixel_size):
     """Rooms of a scan (see the notes of :mod:`indoortopo.topology._scans`); ``segment_rooms`` has validated the arguments.
 
@@ -548,25 +577,30 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
     opts = _scan_options(method, options, pixel_size)
     free2 = _scans.turn(free, angle) if upright else free
     closed = None
+    occ2 = None
     if _scans.WALL_GAP_M is not None and pixel_size is not None:
         occupied = ~free if unknown is None else ~free & ~unknown
         occ2 = _scans.turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
-        closed = _scans.wall_gaps(free2, occ2, pixel_size, _scans.WALL_GAP_M)
+    # the turned (or wall-closed) plan is segmented in the box of its known pixels (see _scan_window)
+    win = _scan_window(free2 if occ2 is None else free2 | occ2)
+    if occ2 is not None:
+        f2, o2 = free2[win], occ2[win]
+        closed = _scans.wall_gaps(f2, o2, pixel_size, _scans.WALL_GAP_M)
         if _scans.LONG_WALL_GAP_M is not None:
-            closed |= _scans.wall_gaps(free2, occ2, pixel_size, _scans.LONG_WALL_GAP_M, _scans.LONG_WALL_RUN_M, _scans.LONG_WALL_FILL)
+            closed |= _scans.wall_gaps(f2, o2, pixel_size, _scans.LONG_WALL_GAP_M, _scans.LONG_WALL_RUN_M, _scans.LONG_WALL_FILL)
         if not closed.any():
             closed = None
     if closed is not None:
-        plan2 = contraction_pyramid(free2 & ~closed)
+        plan2 = contraction_pyramid(free2[win] & ~closed)
     elif upright:
-        plan2 = contraction_pyramid(free2)
+        plan2 = contraction_pyramid(free2[win])
     else:
-        plan2 = pyramid
+        plan2, win = pyramid, np.s_[:, :]
     r2, _, _, chords = _drawing_rooms(plan2, None, method, openings, opts, pixel_size)
     if upright:
-        labels = _scans.sample_back(r2.labels, free, angle)
+        labels = _scans.sample_back(_on_canvas(r2.labels, free2.shape, win), free, angle)
     else:
-        labels = np.array(r2.labels, dtype=np.int32, copy=True)
+        labels = _on_canvas(r2.labels, free2.shape, win)
     if upright or closed is not None:
         rr, cc = np.nonzero(free & (labels == 0))
         if rr.size:
@@ -590,11 +624,12 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
         per = _scans.outline_perimeter(merged.astype(np.int32)[labels], free, int(merged.max()))
         cuts = None
         if chords.shape[0]:
-            cuts = _scans.chord_mask(chords, plan2.shape)
+            cuts = _on_canvas(_scans.chord_mask(chords, plan2.shape), free2.shape, win)
             cuts = _scans.sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
         walls = None
         if closed is not None:
-            walls = _scans.sample_back(closed.astype(np.int32), free, angle) > 0 if upright else closed
+            walls = _on_canvas(closed, free2.shape, win)
+            walls = _scans.sample_back(walls.astype(np.int32), free, angle) > 0 if upright else walls
         merged = _scans.merge_outlines(merged, pairs, per, _scans.OUTLINE_SHARE, cuts, walls, _scans.OUTLINE_OPEN)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
