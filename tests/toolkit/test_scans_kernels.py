@@ -119,3 +119,29 @@ def test_ray_fragments_only_small_pieces_by_unknown_space():
     want[1:3, 1:3] = True
     np.testing.assert_array_equal(_scans.ray_fragments(free, unknown, 4), want)
     np.testing.assert_array_equal(_scans.ray_fragments(free, unknown, 3), np.zeros_like(free))
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rows=st.integers(1, 40), cols=st.integers(1, 150),
+       density=st.sampled_from([0.005, 0.05, 0.3]), gap=st.integers(0, 4), run=st.integers(1, 12))
+def test_dotted_cols_are_the_rows_of_the_transposed_plan(seed, rows, cols, density, gap, run):
+    # blocks of 64 columns that skip the rows with no occupied pixel in their band, against the row kernel
+    rng = np.random.default_rng(seed)
+    occ = rng.random((rows, cols)) < density
+    free = ~occ & (rng.random((rows, cols)) < 0.8)
+    got = np.zeros((rows, cols), dtype=bool)
+    _scans._dotted_cols(occ, free, got, gap, run, 0.3)
+    want = np.zeros((cols, rows), dtype=bool)
+    _scans._dotted_rows(np.ascontiguousarray(occ.T), np.ascontiguousarray(free.T), want, gap, run, 0.3)
+    np.testing.assert_array_equal(got, want.T)
+
+
+def test_turn_codes_turns_each_mask():
+    rng = np.random.default_rng(3)
+    free = rng.random((30, 47)) < 0.5
+    occupied = ~free & (rng.random((30, 47)) < 0.5)
+    code = _scans.turn(free.view(np.uint8) | (occupied.view(np.uint8) << 1), 17.5)
+    assert code.dtype == np.uint8
+    np.testing.assert_array_equal(code == 1, _scans.turn(free, 17.5))
+    np.testing.assert_array_equal(code == 2, _scans.turn(occupied, 17.5))
+    assert _scans.turn(free, 17.5).dtype == np.bool_

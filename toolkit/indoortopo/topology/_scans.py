@@ -167,7 +167,14 @@ def _dotted_cols(occ, free, out, max_gap, min_run, min_fill):
         start = np.full(c1 - c0, -1, dtype=np.int64)
         last = np.full(c1 - c0, -1, dtype=np.int64)
         cnt = np.zeros(c1 - c0, dtype=np.int64)
+        lo, hi = max(0, c0 - 1), min(cols, c1 + 1)
         for r in range(rows + 1):
+            if r < rows:  # a row of the block with no occupied pixel in any band changes no run: skipped
+                c = lo
+                while c < hi and not occ[r, c]:
+                    c += 1
+                if c == hi:
+                    continue
             for c in range(c0, c1):
                 k = c - c0
                 b = False
@@ -356,10 +363,16 @@ def _sample_back(lab2, free, out, cs, sn):
 
 
 def turn(free, angle):
-    """``free`` turned by ``angle`` degrees (see :func:`dominant_angle`) on a canvas that holds it."""
-    shape, cs, sn = _frame(free.shape, angle)
-    out = np.zeros(shape, dtype=bool)
-    _turn(np.ascontiguousarray(free, dtype=bool), out, cs, sn)
+    """``free`` turned by ``angle`` degrees (see :func:`dominant_angle`) on a canvas that holds it.
+
+    ``free`` is a bool mask, or uint8 codes (several masks turned at once, one bit each): the result has its dtype.
+    """
+    a = np.ascontiguousarray(free)
+    if a.dtype != np.uint8:
+        a = np.ascontiguousarray(a, dtype=bool)
+    shape, cs, sn = _frame(a.shape, angle)
+    out = np.zeros(shape, dtype=a.dtype)
+    _turn(a.view(np.uint8), out.view(np.uint8), cs, sn)  # one compiled version for masks and codes
     return out
 
 

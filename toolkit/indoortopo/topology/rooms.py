@@ -575,12 +575,17 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
     angle, agreement = _scans.wall_angle(free)
     upright = abs(angle) >= _scans.MIN_SKEW_DEG and agreement >= _scans.MIN_AGREEMENT
     opts = _scan_options(method, options, pixel_size)
-    free2 = _scans.turn(free, angle) if upright else free
     closed = None
     occ2 = None
     if _scans.WALL_GAP_M is not None and pixel_size is not None:
         occupied = ~free if unknown is None else ~free & ~unknown
-        occ2 = _scans.turn(occupied, angle) if upright else occupied  # the canvas outside the plan is no wall
+        if upright:  # free and occupied turned together (codes 1 and 2); the canvas outside the plan is no wall
+            code2 = _scans.turn(free.view(np.uint8) | (occupied.view(np.uint8) << 1), angle)
+            free2, occ2 = code2 == 1, code2 == 2
+        else:
+            free2, occ2 = free, occupied
+    else:
+        free2 = _scans.turn(free, angle) if upright else free
     # the turned (or wall-closed) plan is segmented in the box of its known pixels (see _scan_window)
     win = _scan_window(free2 if occ2 is None else free2 | occ2)
     if occ2 is not None:
@@ -622,14 +627,20 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
         merged = np.arange(area0.size, dtype=np.int64)
     if _scans.OUTLINE_SHARE is not None:
         per = _scans.outline_perimeter(merged.astype(np.int32)[labels], free, int(merged.max()))
-        cuts = None
-        if chords.shape[0]:
-            cuts = _on_canvas(_scans.chord_mask(chords, plan2.shape), free2.shape, win)
-            cuts = _scans.sample_back(cuts.astype(np.int32), free, angle) > 0 if upright else cuts
-        walls = None
-        if closed is not None:
-            walls = _on_canvas(closed, free2.shape, win)
-            walls = _scans.sample_back(walls.astype(np.int32), free, angle) > 0 if upright else walls
+        cuts = _scans.chord_mask(chords, plan2.shape) if chords.shape[0] else None
+        walls = closed
+        if upright and (cuts is not None or walls is not None):  # both sampled back at once: bits 1 and 2
+            code = np.zeros(plan2.shape, dtype=np.int32)
+            if cuts is not None:
+                code |= cuts
+            if walls is not None:
+                code |= walls.astype(np.int32) << 1
+            code = _scans.sample_back(_on_canvas(code, free2.shape, win), free, angle)
+            cuts = None if cuts is None else (code & 1) > 0
+            walls = None if walls is None else (code & 2) > 0
+        else:
+            cuts = None if cuts is None else _on_canvas(cuts, free2.shape, win)
+            walls = None if walls is None else _on_canvas(walls, free2.shape, win)
         merged = _scans.merge_outlines(merged, pairs, per, _scans.OUTLINE_SHARE, cuts, walls, _scans.OUTLINE_OPEN)
     unassigned = int(np.count_nonzero(free & (labels == 0)))
     # renumber 1..n in the order of the turned plan's rooms, keeping their kernels
