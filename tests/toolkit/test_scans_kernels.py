@@ -145,3 +145,32 @@ def test_turn_codes_turns_each_mask():
     np.testing.assert_array_equal(code == 1, _scans.turn(free, 17.5))
     np.testing.assert_array_equal(code == 2, _scans.turn(occupied, 17.5))
     assert _scans.turn(free, 17.5).dtype == np.bool_
+
+
+def angle_sums_numpy(free):
+    """The sums of :func:`_scans._angle_sums`, per row, from a literal loop over the non-uniform 3 x 3 blocks."""
+    import math
+
+    f = free.astype(np.float64)
+    rows, cols = f.shape
+    acc = np.zeros((rows, 3))
+    for r in range(1, rows - 1):
+        for c in range(1, cols - 1):
+            block = f[r - 1:r + 2, c - 1:c + 2]
+            if (block == block[1, 1]).all():
+                continue
+            gx = block[0, 2] + 2.0 * block[1, 2] + block[2, 2] - block[0, 0] - 2.0 * block[1, 0] - block[2, 0]
+            gy = block[2, 0] + 2.0 * block[2, 1] + block[2, 2] - block[0, 0] - 2.0 * block[0, 1] - block[0, 2]
+            w = math.hypot(gx, gy)
+            if w > 0.0:
+                t = 4.0 * math.atan2(gy, gx)
+                acc[r] += (w * math.cos(t), w * math.sin(t), w)
+    return acc
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rows=st.integers(1, 20), cols=st.integers(1, 20),
+       density=st.sampled_from([0.1, 0.5, 0.9]))
+def test_angle_sums_skip_only_uniform_blocks(seed, rows, cols, density):
+    free = np.random.default_rng(seed).random((rows, cols)) < density
+    np.testing.assert_array_equal(_scans._angle_sums(free.view(np.uint8)), angle_sums_numpy(free))

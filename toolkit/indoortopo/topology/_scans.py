@@ -223,12 +223,18 @@ def _angle_sums(free):
     """Per row: sums of w cos(4 theta), w sin(4 theta) and w over the pixels by the border of ``free``."""
     rows, cols = free.shape
     acc = np.zeros((rows, 3))
+    if cols < 3:
+        return acc
     for r in nb.prange(1, rows - 1):
+        # free pixels in the columns c - 1, c, c + 1 of the rows r - 1..r + 1: the 3 x 3 block is uniform
+        # when they add up to 0 or 9 (one column read per pixel)
+        a = np.int64(free[r - 1, 0]) + free[r, 0] + free[r + 1, 0]
+        b = np.int64(free[r - 1, 1]) + free[r, 1] + free[r + 1, 1]
         for c in range(1, cols - 1):
-            v = free[r, c]
-            if (free[r - 1, c - 1] == v and free[r - 1, c] == v and free[r - 1, c + 1] == v and free[r, c - 1] == v
-                    and free[r, c + 1] == v and free[r + 1, c - 1] == v and free[r + 1, c] == v
-                    and free[r + 1, c + 1] == v):
+            d = np.int64(free[r - 1, c + 1]) + free[r, c + 1] + free[r + 1, c + 1]
+            k = a + b + d
+            a, b = b, d
+            if k == 0 or k == 9:
                 continue
             gx = (np.float64(free[r - 1, c + 1]) + 2.0 * free[r, c + 1] + free[r + 1, c + 1]
                   - free[r - 1, c - 1] - 2.0 * free[r, c - 1] - free[r + 1, c - 1])
