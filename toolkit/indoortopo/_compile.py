@@ -116,7 +116,6 @@ KERNELS = {
         "_dotted_cols": "(boolean[:, ::1], boolean[:, ::1], boolean[:, ::1], int64, int64, float64)",
         "_outline": "(int32[:, ::1], int64, int32[:, ::1], int64, int64, int64)",
         "_fragments": "(int32[:, ::1], int64, int64, boolean[:, ::1], boolean[:, ::1])",
-        "_turn": "(uint8[:, ::1], uint8[:, ::1], float64, float64)",
     },
 }
 
@@ -171,7 +170,6 @@ COST = {
     "topology._doorways._border": 0.4, "topology._doorways._borders": 0.2, "topology._scans._angle_sums": 1.7,
     "topology._scans._row_counts": 0.8,
     "topology._scans._room_stats": 2.7, "topology._scans._outline": 1.0, "topology._scans._fragments": 0.6,
-    "topology._scans._turn": 0.5,
 }
 
 #: What a job says before it compiles.
