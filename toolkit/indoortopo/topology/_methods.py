@@ -258,7 +258,8 @@ def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
     Returns
     -------
     ndarray of bool, shape (rows, cols), or None
-        None when specks are not filled (no ``pixel_size`` or no ``specks_m2``).
+        None when specks are not filled (no ``pixel_size`` or no ``specks_m2``);
+        an empty array, shape (0, 0), when the plan has none (no raster to paint and scan).
 
     Notes
     -----
@@ -272,4 +273,7 @@ def cut_specks(blocked, rr, cc, *, pixel_size=None, specks_m2=SPECKS_M2, **_):
     if pixel_size is None or not specks_m2:
         return None
     limit = clean._limit(clean._speck_pixels(pixel_size, specks_m2), blocked.shape)
-    return blocked.small(limit, keep_edge=True, exclude=blocked.touching(rr, cc))
+    exclude = blocked.touching(rr, cc)
+    if not blocked.any_small(limit, keep_edge=True, exclude=exclude):
+        return np.zeros((0, 0), dtype=bool)
+    return blocked.small(limit, keep_edge=True, exclude=exclude)

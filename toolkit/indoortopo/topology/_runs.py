@@ -263,6 +263,10 @@ class Components:
         _paint(self.first, self.start, self.stop, self.root, self._small(limit, keep_edge, exclude), out)
         return out
 
+    def any_small(self, limit, *, keep_edge, exclude=None):
+        """Whether :meth:`small` would mark any pixel (read at the roots, without painting the raster)."""
+        return bool(self._small(limit, keep_edge, exclude)[self.root].any())
+
     def large_at(self, ys, xs, limit, *, keep_edge):
         """ndarray of bool, shape (k,): whether each pixel ``(ys[k], xs[k])`` of the value is on a component
         that is not small (pixels of the other value give unspecified answers)."""

@@ -299,7 +299,10 @@ def _drawing_rooms(pyramid, tree, method, openings, options, size):
         room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
         r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
     own = own or r.labels is not tree.basins  # never write into the caller's tree
-    r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=own)
+    # not in place: the straightening relabels a copy, and returns it unless asked to write it back
+    r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=False)
+    if own and not r.labels.flags.c_contiguous:  # the cut plan's basins, unchanged: the one layout of the kernels
+        r = replace(r, labels=np.ascontiguousarray(r.labels))
     return r, tree, own, chords
 
 
@@ -359,16 +362,22 @@ def _with_openings(pyramid, method, options, pixel_size):
     if chords.shape[0] == 0:
         return None, pyramid, chords
     rr, cc = _openings.virtual_walls(chords)
-    pyr = contraction_pyramid(cut)
+    mask = pyramid._mask.copy()  # the cut plan padded: a flat copy of the plan's, not a second padding
+    mask[rr + 1, cc + 1] = 0
+    pyr = Pyramid(free=cut, _mask=mask)
     tree = component_tree(pyr)
     if METHODS[method] is _methods.merge_kernels:  # the specks of the cut plan, from the plan's components
         options = dict(options, _specks=_methods.cut_specks(blocked, rr, cc, **options))
     room_of_kernel = np.asarray(METHODS[method](pyr, tree, **options), dtype=np.int64)
     r = rooms_from_basins(pyr, tree, room_of_kernel, method=method, door_mask=pyramid._mask)
-    # the cut tree's own array, not shared with the caller; contiguous (a copy when it is a
-    # view of the padded basins), as the scans' call passes it, so one compiled version serves both
-    labels = np.ascontiguousarray(r.labels)
-    _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
+    # the cut tree's own array, not shared with the caller, filled in place: when the rooms are
+    # the basins, through the padded basins (the pixels are the same, the ring is blocked and
+    # unlabelled), which spares a copy of the raster; the straightening copies them anyway
+    labels = r.labels
+    if labels is tree.basins:
+        _openings.fill_from_neighbours(tree._padded_basins, pyramid._mask.view(np.bool_), rr + 1, cc + 1)
+    else:
+        _openings.fill_from_neighbours(labels, pyramid.free, rr, cc)
     area = r.area + np.bincount(labels[rr, cc], minlength=r.count + 1)[1:r.count + 1]
     area = area.astype(np.int64)
     return replace(r, labels=labels, area=area, walkable=area), pyr, chords

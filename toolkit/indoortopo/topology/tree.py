@@ -71,6 +71,7 @@ class ComponentTree:
     basin_area: np.ndarray
     edges: np.ndarray
     _pairs: tuple = field(repr=False)
+    _padded_basins: np.ndarray = field(repr=False, default=None)  # ``basins`` with its ring of zeros
 
     @property
     def n_nodes(self):
@@ -228,7 +229,7 @@ def component_tree(pyramid):
         kernels=kernels, maximal=start[:nk] + count[:nk] - 1,
         basins=lab[1:-1, 1:-1], basin_area=np.add.reduceat(hist, offset[:-1]) if nk else hist[:0],
         edges=np.stack([ea, eb, passes.astype(np.int64)], axis=1),
-        _pairs=(a, b, lvl, p, q, hp.shape[1]),
+        _pairs=(a, b, lvl, p, q, hp.shape[1]), _padded_basins=lab,
     )
 
 
