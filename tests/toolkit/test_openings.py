@@ -179,7 +179,11 @@ def test_specks_of_the_cut_plan_come_from_the_plans_components(blobs):
     rr, cc = _openings.virtual_walls(chords)
     for area in (0.0025, 0.25, 1.0):
         shared = _methods.cut_specks(blocked, rr, cc, pixel_size=PX, specks_m2=area, persistence=1)
-        np.testing.assert_array_equal(shared, clean._blocked_specks(cut, pixel_size=PX, max_area_m2=area))
+        fresh = clean._blocked_specks(cut, pixel_size=PX, max_area_m2=area)
+        if shared.shape == (0, 0):  # none: cut_specks paints no raster
+            assert not fresh.any()
+        else:
+            np.testing.assert_array_equal(shared, fresh)
     assert _methods.cut_specks(blocked, rr, cc, pixel_size=None) is None
 
 
