@@ -78,7 +78,20 @@ def _naive_furniture(labels, free, limit, extent):
 def test_equal_to_a_naive_reference(free, limit, extent):
     labels = np.where(free, 1 + (np.arange(free.shape[1]) >= free.shape[1] // 2), 0).astype(np.int32)
     got = _furniture.assign_furniture(labels, free, pixel_size=1.0, run_m=limit, extent_m=extent)
-    np.testing.assert_array_equal(got, _naive_furniture(labels, free, limit, extent))
+    expected = _naive_furniture(labels, free, limit, extent)
+    np.testing.assert_array_equal(got, expected)
+    # the candidates searched ahead in a thread of their own (as segment_rooms does) give the same
+    ahead = _furniture.candidates_ahead(free, pixel_size=1.0, run_m=limit)
+    got = _furniture.assign_furniture(labels, free, pixel_size=1.0, run_m=limit, extent_m=extent, _ahead=ahead)
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_work_ahead_raises_in_the_waiting_thread():
+    from indoortopo.topology import _bands
+
+    result = _bands.ahead(int, "not a number")
+    with pytest.raises(ValueError, match="invalid literal"):
+        result()
 
 
 def test_segment_rooms_with_furniture():

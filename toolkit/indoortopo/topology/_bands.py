@@ -14,7 +14,7 @@ import threading
 
 import numba
 
-__all__ = ["run"]
+__all__ = ["run", "ahead"]
 
 
 def run(kernel, n, *args):
@@ -45,3 +45,36 @@ def run(kernel, n, *args):
     if errors:
         raise errors[0]
     return out
+
+
+def ahead(fn, *args):
+    """Start ``fn(*args)`` in a thread of its own; returns a function that waits for it and gives its result.
+
+    For work that does not depend on what the calling thread does next
+    (compiled ``nogil`` kernels): it runs on a core the caller leaves idle.
+    An exception is raised by the function returned.
+
+    Examples
+    --------
+    >>> ahead(sum, [1, 2, 3])()
+    6
+    """
+    box = []
+
+    def work():
+        try:
+            box.append((True, fn(*args)))
+        except BaseException as exc:  # raised in the waiting thread
+            box.append((False, exc))
+
+    thread = threading.Thread(target=work)
+    thread.start()
+
+    def result():
+        thread.join()
+        ok, value = box[0]
+        if not ok:
+            raise value
+        return value
+
+    return result

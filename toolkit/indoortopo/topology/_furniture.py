@@ -189,7 +189,27 @@ def _paint(out, qr, qc, qroom, kept):
         out[qr[k], qc[k]] = qroom[k]
 
 
-def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M, count=None, in_place=False):
+def _find_candidates(free, limit):
+    """The candidates of a plan (see :func:`_candidates`): ``(cand, first, last, total)``."""
+    free = np.ascontiguousarray(free, dtype=bool)
+    cand = np.zeros(free.shape, dtype=bool)  # numpy's zeroed pages: only the candidates are touched
+    first = np.empty(free.shape[0], dtype=np.int64)
+    last = np.empty(free.shape[0], dtype=np.int64)
+    total = candidates(free, limit, cand, first, last, 8 * nb.get_num_threads())
+    return cand, first, last, total
+
+
+def candidates_ahead(free, *, pixel_size, run_m=RUN_M):
+    """Start the candidate search of :func:`assign_furniture` in a thread of its own (it needs only the plan).
+
+    Returns a function that waits for it; pass it on as ``assign_furniture(..., _ahead=...)``
+    with the same ``free``, ``pixel_size`` and ``run_m``.
+    """
+    return _bands.ahead(_find_candidates, free, max(1, int(round(run_m / pixel_size))))
+
+
+def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M, count=None, in_place=False,
+                     _ahead=None):
     """Room labels with the furniture of each room labelled as the room (see the module notes).
 
     Parameters
@@ -204,6 +224,9 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     in_place : bool, default False
         Label the furniture in ``labels`` itself instead of a copy (saves a
         copy of the raster when the caller owns it).
+    _ahead : callable, optional
+        From :func:`candidates_ahead` on the same plan and options: the
+        candidates searched while the caller did other work; private.
 
     Returns
     -------
@@ -229,11 +252,7 @@ def assign_furniture(labels, free, *, pixel_size, run_m=RUN_M, extent_m=EXTENT_M
     """
     limit = max(1, int(round(run_m / pixel_size)))
     labels = np.ascontiguousarray(labels)  # the one layout the kernels are compiled for (no copy when it is)
-    free = np.ascontiguousarray(free, dtype=bool)
-    cand = np.zeros(free.shape, dtype=bool)  # numpy's zeroed pages: only the candidates are touched
-    first = np.empty(free.shape[0], dtype=np.int64)
-    last = np.empty(free.shape[0], dtype=np.int64)
-    total = candidates(free, limit, cand, first, last, 8 * nb.get_num_threads())
+    cand, first, last, total = _find_candidates(free, limit) if _ahead is None else _ahead()
     n = int(labels.max()) if count is None else count
     added = np.zeros(n + 1, dtype=np.int64)
     if total:

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _bands, _doorways, _kernels, _methods, _openings, _scans
 from .. import _validate
-from ._furniture import assign_furniture
+from ._furniture import assign_furniture, candidates_ahead
 from .clean import _pixel_size
 from .pyramid import Pyramid, contraction_pyramid
 from .tree import ComponentTree, component_tree
@@ -263,6 +263,7 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         what = "openings" if openings else "furniture"
         _check_needs_pixel_size(method, what)
         size = _metres(options, method, what)
+    pending = {}
     if scan:
         if size is None and options.get("pixel_size") is not None:
             size = _metres(options, method, "scan")
@@ -272,23 +273,30 @@ def segment_rooms(pyramid, *, tree=None, method="merge", openings=None, furnitur
         tree = None  # the labels are the scan's own array
         own = True
     else:
-        r, tree, own, _ = _drawing_rooms(pyramid, tree, method, openings, options, size)
-    if furniture:
+        def furniture_ahead():  # the candidates need only the plan: searched while the doorways are straightened
+            pending["candidates"] = candidates_ahead(pyramid.free, pixel_size=size)
 
+        r, tree, own, _ = _drawing_rooms(pyramid, tree, method, openings, options, size,
+                                         _before_straightening=furniture_ahead if furniture else None)
+    if furniture:
         own = own or r.labels is not tree.basins  # never write into the caller's tree
-        labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count, in_place=own)
+        labels, added = assign_furniture(r.labels, pyramid.free, pixel_size=size, count=r.count, in_place=own,
+                                         _ahead=pending.get("candidates"))
         if added.any():
             r = replace(r, labels=labels, area=r.area + added)  # walkable stays
     return r
 
 
-def _drawing_rooms(pyramid, tree, method, openings, options, size):
+def _drawing_rooms(pyramid, tree, method, openings, options, size, *, _before_straightening=None):
     """Rooms of a plan segmented as a drawing, before the furniture.
 
     Returns (rooms, tree, own, chords): the pyramid's tree (None when the
     openings segmented a cut plan with its own tree), whether the labels are
     an array of this call's own (not the caller's tree), and the openings'
     chords (see :func:`indoortopo.topology._openings.cut_plan`; none without openings).
+    ``_before_straightening()`` is called just before the doorways are
+    straightened, which keeps one core busy and leaves the other idle (it
+    starts the furniture's candidate search there).
     """
     r, segmented, chords = (_with_openings(pyramid, method, options, size) if openings
                             else (None, pyramid, _openings.NO_CHORDS))
@@ -299,6 +307,8 @@ def _drawing_rooms(pyramid, tree, method, openings, options, size):
         room_of_kernel = np.asarray(METHODS[method](pyramid, tree, **options), dtype=np.int64)
         r = rooms_from_basins(pyramid, tree, room_of_kernel, method=method)
     own = own or r.labels is not tree.basins  # never write into the caller's tree
+    if _before_straightening is not None:
+        _before_straightening()
     # not in place: the straightening relabels a copy, and returns it unless asked to write it back
     r = _straighten_doorways(r, pyramid.free, segmented._padded, in_place=False)
     if own and not r.labels.flags.c_contiguous:  # the cut plan's basins, unchanged: the one layout of the kernels
