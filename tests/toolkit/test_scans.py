@@ -134,6 +134,67 @@ def test_fragment_kept_without_unknown_neighbours():
     assert r.unassigned == 0 and r.labels[51, 62] > 0
 
 
+def unwalled_scan(walled):
+    """ray_scan with a 0.6 m2 block of free space (12 x 20 px at 0.05 m) in unknown space, or walled in."""
+    free, unknown = ray_scan()
+    free[50:53, 60:66] = False
+    free[44:56, 56:76] = True
+    unknown[43:57, 55:77] = False if walled else ~free[43:57, 55:77]
+    unknown[44:56, 56:76] = False
+    return free, unknown
+
+
+def test_unwalled_fragment_left_out(monkeypatch):
+    free, unknown = unwalled_scan(walled=False)
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 1 and r.unassigned == 240 and (r.labels[44:56, 56:76] == 0).all()
+    assert r.walkable.sum() + r.unassigned == free.sum()
+    monkeypatch.setattr(_scans, "UNWALLED_M2", None)  # without the rule: too large for a ray fragment, a room
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2 and r.unassigned == 0
+
+
+def test_walled_speck_of_the_same_size_is_a_room():
+    free, unknown = unwalled_scan(walled=True)
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2 and r.unassigned == 0 and (r.labels[44:56, 56:76] == r.labels[50, 60]).all()
+
+
+def test_unwalled_fragments_by_border_share():
+    # a 4 x 4 speck has 44 pairs (pixel, blocked 8-neighbour): 10 along each side, 1 at each corner
+    free = np.zeros((10, 20), bool)
+    free[2:6, 2:6] = True                      # walled all round: 0 of 44 unknown
+    free[2:6, 12:16] = True
+    unknown = np.zeros_like(free)
+    unknown[1:7, 11] = True                    # the left side and its two corners: 12 of 44 unknown
+    got = _scans.unwalled_fragments(free, unknown, 16, 0.25)
+    assert got[2:6, 12:16].all() and got.sum() == 16
+    assert not _scans.unwalled_fragments(free, unknown, 16, 0.3).any()
+    unknown[1, 11:17] = True                   # and the top side with its right corner: 23 of 44
+    assert _scans.unwalled_fragments(free, unknown, 16, 0.52).sum() == 16
+    assert not _scans.unwalled_fragments(free, unknown, 16, 0.53).any()
+    assert not _scans.unwalled_fragments(free, unknown, 15, 0.25).any()  # larger than the limit
+
+
+def niche_scan():
+    """A 3 x 4 m scanned room with a 0.8 x 0.9 m niche behind a 0.4 m gap in its right wall (0.05 m pixels)."""
+    free = np.zeros((100, 120), bool)
+    free[10:70, 10:90] = True
+    free[30:46, 92:110] = True
+    free[34:42, 90:92] = True
+    return walled_scan(free, np.s_[0:0])
+
+
+def test_niche_smaller_than_a_room_joins_it(monkeypatch):
+    free, unknown = niche_scan()
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 1 and (r.labels[free] == 1).all() and r.area.sum() == free.sum()
+    monkeypatch.setattr(_scans, "ABSORB_M2", 0.5)  # the old limit keeps the niche apart
+    r = segment_rooms(free, unknown=unknown, pixel_size=0.05)
+    assert r.count == 2 and r.labels[38, 100] != r.labels[40, 50]
+    assert _scans.islands(r, free) == 0
+
+
 def test_scan_false_segments_as_a_drawing():
     free, unknown = ray_scan()
     r = segment_rooms(free, unknown=unknown, pixel_size=0.05, scan=False)

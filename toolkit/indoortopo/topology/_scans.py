@@ -42,7 +42,9 @@ So on a scan the room step (``rooms._segment_scan``, which calls the steps here)
    (two pieces whose shared border is at least that share of the smaller
    one's perimeter are one room), unless the caller sets them;
 4. drops *ray fragments*: free components of at most :data:`FRAGMENT_M2`
-   that touch unknown space, and gives every room of at most
+   that touch unknown space, and *unwalled fragments*: free components of at
+   most :data:`UNWALLED_M2` whose border is mostly unknown
+   (:func:`unwalled_fragments`); gives every room of at most
    :data:`ABSORB_M2` to the neighbour it shares the longest border with (pieces cut off
    by clutter or by the turned grid).  The fragments are left unlabelled and counted in
    ``Rooms.unassigned``.  Rays that hang off a room are merged into the room
@@ -87,8 +89,17 @@ PERSISTENCE_M = 0.15
 #: Free components of at most this area (m2, the blocked specks' size of the merge method) that touch
 #: unknown space are ray fragments, not rooms.
 FRAGMENT_M2 = 0.25
-#: Rooms of at most this area (m2) that touch another room join it (pieces cut off by clutter or the turned grid).
-ABSORB_M2 = 0.5
+#: Rooms of at most this area (m2) that touch another room join it: pieces cut off by clutter, by the turned grid
+#: or in a doorway between two chords.  1 m2 is less than the smallest room a plan draws (a WC cubicle, about
+#: 0.9 x 1.2 m); rose2-dev's unmatched pieces are 0.5-0.8 m2 (was 0.5: Bremen recall 94.1 -> 95.4, F1 74.4 -> 78.5).
+ABSORB_M2 = 1.0
+#: Unwalled fragments: a free component of at most UNWALLED_M2 (less than the smallest room, as ABSORB_M2) whose
+#: border is at least UNWALLED_SHARE unknown space, not wall, is floor the sensor saw through a gap: no wall says
+#: it is a room.  It is left out like a ray fragment.  rose2-dev's are 0.3-1.0 m2 and 0.95-0.99 unknown, outside
+#: the ground truth; the small rooms seen whole (the ipa scans' 0.3 m2 closet, rose2-dev's 0.3-0.5 m2) are
+#: 0.11-0.42 unknown.  None: off.
+UNWALLED_M2 = 1.0
+UNWALLED_SHARE = 0.5
 #: Dotted walls: on the upright plan, occupied pixels along a row (or a column, within a pixel either side)
 #: with gaps of at most WALL_GAP_M (narrower than any door a person walks through) that cover at least
 #: WALL_FILL of a run of at least WALL_RUN_M (a room's wall) are one wall; its gaps are closed for the
@@ -384,20 +395,63 @@ def _touching(rr, cc, comp, unknown, hit):
                     hit[comp[r, c]] = True
 
 
-def ray_fragments(free, unknown, max_pixels):
-    """Mask of the free components of at most ``max_pixels`` pixels that touch ``unknown`` (8-connected)."""
+def _small_components(free, max_pixels):
+    """(components of ``free`` (8-connected), their number n, per component 0..n: at most ``max_pixels`` pixels)."""
     from scipy import ndimage
 
     comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
-    size = np.bincount(comp.ravel(), minlength=n + 1)
-    small = size <= max_pixels
+    small = np.bincount(comp.ravel(), minlength=n + 1) <= max_pixels
     small[0] = False
+    return comp, n, small
+
+
+def ray_fragments(free, unknown, max_pixels):
+    """Mask of the free components of at most ``max_pixels`` pixels that touch ``unknown`` (8-connected)."""
+    comp, n, small = _small_components(free, max_pixels)
     if not small.any():
         return np.zeros(free.shape, dtype=bool)
     rr, cc = np.nonzero(small[comp])
     hit = np.zeros(n + 1, dtype=np.bool_)
     _touching(rr.astype(np.int64), cc.astype(np.int64), comp, np.ascontiguousarray(unknown), hit)
     return hit[comp]
+
+
+def unwalled_fragments(free, unknown, max_pixels, share):
+    """Mask of the free components (8-connected) of at most ``max_pixels`` pixels whose border is mostly unknown.
+
+    The border of a component is counted in pairs of one of its pixels and a
+    blocked 8-neighbour; a component is taken when at least ``share`` of
+    them are unknown (the rest are walls or clutter).  See :data:`UNWALLED_M2`.
+
+    >>> import numpy as np
+    >>> free = np.zeros((9, 12), bool); unknown = np.zeros((9, 12), bool)
+    >>> free[2:5, 2:5] = True                      # a walled speck
+    >>> free[2:5, 8:11] = True; unknown[1:6, 7:12] = ~free[1:6, 7:12]   # a speck in unknown space
+    >>> np.argwhere(unwalled_fragments(free, unknown, 9, 0.5))[[0, -1]].tolist()
+    [[2, 8], [4, 10]]
+    """
+    free = np.asarray(free, dtype=bool)
+    comp, n, small = _small_components(free, max_pixels)
+    if not small.any():
+        return np.zeros(free.shape, dtype=bool)
+    rr, cc = np.nonzero(small[comp])
+    k = comp[rr, cc]
+    rows, cols = free.shape
+    seen = np.zeros(n + 1)
+    blocked = np.zeros(n + 1)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if not (dr or dc):
+                continue
+            y, x = rr + dr, cc + dc
+            inside = (y >= 0) & (y < rows) & (x >= 0) & (x < cols)
+            yy, xx = np.clip(y, 0, rows - 1), np.clip(x, 0, cols - 1)
+            wall = inside & ~free[yy, xx]
+            dark = (wall & np.asarray(unknown, dtype=bool)[yy, xx]) | ~inside  # past the edge: unseen
+            blocked += np.bincount(k[wall | ~inside], minlength=n + 1)
+            seen += np.bincount(k[dark], minlength=n + 1)
+    take = small & (blocked > 0) & (seen >= share * np.maximum(blocked, 1))
+    return take[comp]
 
 
 @_pjit
