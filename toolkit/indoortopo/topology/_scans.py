@@ -395,25 +395,9 @@ def _touching(rr, cc, comp, unknown, hit):
                     hit[comp[r, c]] = True
 
 
-def _small_components(free, max_pixels):
-    """(components of ``free`` (8-connected), their number n, per component 0..n: at most ``max_pixels`` pixels)."""
-    from scipy import ndimage
-
-    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
-    small = np.bincount(comp.ravel(), minlength=n + 1) <= max_pixels
-    small[0] = False
-    return comp, n, small
-
-
 def ray_fragments(free, unknown, max_pixels):
     """Mask of the free components of at most ``max_pixels`` pixels that touch ``unknown`` (8-connected)."""
-    comp, n, small = _small_components(free, max_pixels)
-    if not small.any():
-        return np.zeros(free.shape, dtype=bool)
-    rr, cc = np.nonzero(small[comp])
-    hit = np.zeros(n + 1, dtype=np.bool_)
-    _touching(rr.astype(np.int64), cc.astype(np.int64), comp, np.ascontiguousarray(unknown), hit)
-    return hit[comp]
+    return fragments(free, unknown, max_pixels)
 
 
 def unwalled_fragments(free, unknown, max_pixels, share):
@@ -421,7 +405,8 @@ def unwalled_fragments(free, unknown, max_pixels, share):
 
     The border of a component is counted in pairs of one of its pixels and a
     blocked 8-neighbour; a component is taken when at least ``share`` of
-    them are unknown (the rest are walls or clutter).  See :data:`UNWALLED_M2`.
+    them are unknown (the rest are walls or clutter; past the image edge
+    counts as unknown).  See :data:`UNWALLED_M2`.
 
     >>> import numpy as np
     >>> free = np.zeros((9, 12), bool); unknown = np.zeros((9, 12), bool)
@@ -430,27 +415,46 @@ def unwalled_fragments(free, unknown, max_pixels, share):
     >>> np.argwhere(unwalled_fragments(free, unknown, 9, 0.5))[[0, -1]].tolist()
     [[2, 8], [4, 10]]
     """
+    return fragments(free, unknown, 0, max_pixels, share)
+
+
+def fragments(free, unknown, ray_pixels, unwalled_pixels=0, share=1.0):
+    """:func:`ray_fragments` (``ray_pixels``) or :func:`unwalled_fragments` (``unwalled_pixels``, ``share``),
+    from one labelling of the free components."""
+    from scipy import ndimage
+
     free = np.asarray(free, dtype=bool)
-    comp, n, small = _small_components(free, max_pixels)
+    comp, n = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
+    size = np.bincount(comp.ravel(), minlength=n + 1)
+    size[0] = np.iinfo(size.dtype).max
+    small = size <= max(ray_pixels, unwalled_pixels)
     if not small.any():
         return np.zeros(free.shape, dtype=bool)
     rr, cc = np.nonzero(small[comp])
     k = comp[rr, cc]
-    rows, cols = free.shape
-    seen = np.zeros(n + 1)
-    blocked = np.zeros(n + 1)
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if not (dr or dc):
-                continue
-            y, x = rr + dr, cc + dc
-            inside = (y >= 0) & (y < rows) & (x >= 0) & (x < cols)
-            yy, xx = np.clip(y, 0, rows - 1), np.clip(x, 0, cols - 1)
-            wall = inside & ~free[yy, xx]
-            dark = (wall & np.asarray(unknown, dtype=bool)[yy, xx]) | ~inside  # past the edge: unseen
-            blocked += np.bincount(k[wall | ~inside], minlength=n + 1)
-            seen += np.bincount(k[dark], minlength=n + 1)
-    take = small & (blocked > 0) & (seen >= share * np.maximum(blocked, 1))
+    take = np.zeros(n + 1, dtype=np.bool_)
+    ray = size[k] <= ray_pixels
+    if ray.any():
+        _touching(rr[ray].astype(np.int64), cc[ray].astype(np.int64), comp, np.ascontiguousarray(unknown), take)
+    wide = size[k] <= unwalled_pixels
+    if wide.any():
+        rr, cc, k = rr[wide], cc[wide], k[wide]
+        rows, cols = free.shape
+        unknown = np.asarray(unknown, dtype=bool)
+        seen = np.zeros(n + 1)
+        blocked = np.zeros(n + 1)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                if not (dr or dc):
+                    continue
+                y, x = rr + dr, cc + dc
+                inside = (y >= 0) & (y < rows) & (x >= 0) & (x < cols)
+                yy, xx = np.clip(y, 0, rows - 1), np.clip(x, 0, cols - 1)
+                wall = inside & ~free[yy, xx]
+                blocked += np.bincount(k[wall | ~inside], minlength=n + 1)
+                seen += np.bincount(k[(wall & unknown[yy, xx]) | ~inside], minlength=n + 1)
+        take |= (size <= unwalled_pixels) & (blocked > 0) & (seen >= share * blocked)
+    take[0] = False
     return take[comp]
 
 

@@ -575,10 +575,8 @@ def _segment_scan(pyramid, unknown, *, method, openings, furniture, options, pix
     if pixel_size is not None:
         limit = int(_scans.FRAGMENT_M2 / pixel_size ** 2)
         if unknown is not None:
-            frag = _scans.ray_fragments(free, unknown, limit)
-            if _scans.UNWALLED_M2 is not None:
-                frag |= _scans.unwalled_fragments(free, unknown, int(_scans.UNWALLED_M2 / pixel_size ** 2),
-                                                  _scans.UNWALLED_SHARE)
+            wide = 0 if _scans.UNWALLED_M2 is None else int(_scans.UNWALLED_M2 / pixel_size ** 2)
+            frag = _scans.fragments(free, unknown, limit, wide, _scans.UNWALLED_SHARE)  # ray and unwalled ones
             dropped = int(np.count_nonzero(frag))
             labels[frag] = 0
     # one pass of boundary pairs, before the small pieces merge: the merge
