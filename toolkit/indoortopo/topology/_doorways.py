@@ -148,7 +148,8 @@ def _centred(fp, y, x, th, w):
             hi = good
         else:
             lo = good
-    off = np.round((lo + hi) * 8) / 16  # to 1/16 pixel: a wall's middle is on the grid
+    # to 1/16 pixel: a wall's middle is on the grid (np.rint rounds as np.round, which compiles decimals too)
+    off = np.rint((lo + hi) * 8) / 16
     if _short_at(fp, my, mx, ux, uy, off, th, w):
         return my - off * ux, mx + off * uy
     return my, mx
@@ -197,17 +198,18 @@ def door_lines(fp, hp, cy, cx, start, box, nangles, ends, d0, d1):
     step = np.pi / nangles
     for d in range(d0, d1):
         best, arg_y, arg_x, ang = 1e300, -1.0, -1.0, 0.0
+        strict = np.bool_(True)  # a variable: a literal argument would compile a specialisation of its own
         for j in range(start[d], start[d + 1]):
-            best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, True)
+            best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, strict)
         for y in range(box[d, 0], box[d, 2] + 1):
             for x in range(box[d, 1], box[d, 3] + 1):
                 if _ridge(hp, y + 1, x + 1):
                     best, arg_y, arg_x, ang = _shortest(fp, y + 0.5, x + 0.5, nangles, best, arg_y, arg_x,
-                                                        ang, True)
+                                                        ang, strict)
         strict = arg_y >= 0
         if not strict:  # no chord ends in walls with space on both sides: the saddle's shortest
             for j in range(start[d], start[d + 1]):
-                best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, False)
+                best, arg_y, arg_x, ang = _shortest(fp, cy[j], cx[j], nangles, best, arg_y, arg_x, ang, strict)
         if arg_y < 0:
             continue
         bw, th = best, ang
@@ -317,8 +319,11 @@ def _keeps_pieces(labels, qr, qc, n, wrong, right):
     Checked in the box of the pixels grown by 3: ``wrong`` keeps its number
     of pieces there and ``right`` gains none.
     """
-    r0, c0 = max(0, qr[:n].min() - 3), max(0, qc[:n].min() - 3)
-    r1, c1 = min(labels.shape[0], qr[:n].max() + 4), min(labels.shape[1], qc[:n].max() + 4)
+    r0, c0, r1, c1 = qr[0], qc[0], qr[0], qc[0]  # loops, not qr[:n].min(): that compiles numpy's reductions
+    for j in range(1, n):
+        r0, c0, r1, c1 = min(r0, qr[j]), min(c0, qc[j]), max(r1, qr[j]), max(c1, qc[j])
+    r0, c0 = max(0, r0 - 3), max(0, c0 - 3)
+    r1, c1 = min(labels.shape[0], r1 + 4), min(labels.shape[1], c1 + 4)
     mark = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
     for y in range(r0, r1):
         for x in range(c0, c1):
@@ -326,10 +331,11 @@ def _keeps_pieces(labels, qr, qc, n, wrong, right):
             mark[y - r0, x - c0] = 1 if lab == wrong else 2 if lab == right else 0
     comp = np.zeros(mark.shape, dtype=np.uint8)
     q = np.empty(mark.size, dtype=np.int64)
-    k_wrong, k_right = _count(mark, 1, comp, q), _count(mark, 2, comp, q)
+    one, two = np.int64(1), np.int64(2)  # variables: each literal argument would compile a _count of its own
+    k_wrong, k_right = _count(mark, one, comp, q), _count(mark, two, comp, q)
     for j in range(n):
         mark[qr[j] - r0, qc[j] - c0] = 2
-    return _count(mark, 1, comp, q) == k_wrong and _count(mark, 2, comp, q) <= k_right
+    return _count(mark, one, comp, q) == k_wrong and _count(mark, two, comp, q) <= k_right
 
 
 @_jit
