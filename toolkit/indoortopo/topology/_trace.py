@@ -73,9 +73,16 @@ _DC = np.array([1, 0, -1, 0], dtype=np.int64)
 
 
 @_jit
-def _grow(a, need):
-    b = np.empty(max(2 * a.shape[0], need), dtype=a.dtype)
-    for i in range(a.shape[0]):  # a loop, not b[:n] = a: that compiles numba's shape-mismatch message
+def _resized(a, n, size):
+    """A new array of ``size`` elements holding ``a[:n]`` (one specialisation per dtype for growing and trimming).
+
+    numba compiles a jitted callee for the argument types it first sees,
+    and a counter that starts as the literal ``0`` is first seen as
+    ``Literal[int](0)``: that compiles a specialisation nobody calls, so the
+    counters passed here start as ``np.int64(0)``.
+    """
+    b = np.empty(size, dtype=a.dtype)
+    for i in range(n):  # a loop, not b[:n] = a[:n]: that compiles numba's shape-mismatch message
         b[i] = a[i]
     return b
 
@@ -99,7 +106,7 @@ def row_runs(lab, count):
     stop = np.empty(cap, dtype=np.int32)
     value = np.empty(cap, dtype=np.int32)
     row = np.empty(h + 1, dtype=np.int64)
-    n = 0
+    n = np.int64(0)  # not the literal 0: see _resized
     for r in range(h):
         row[r] = n
         c = 0
@@ -111,9 +118,9 @@ def row_runs(lab, count):
                 c += 1
             if 0 < v <= count:
                 if n == start.shape[0]:
-                    start = _grow(start, n + 1)
-                    stop = _grow(stop, n + 1)
-                    value = _grow(value, n + 1)
+                    start = _resized(start, n, 2 * n)
+                    stop = _resized(stop, n, 2 * n)
+                    value = _resized(value, n, 2 * n)
                 start[n] = s
                 stop[n] = c
                 value[n] = v
@@ -147,7 +154,9 @@ def run_components(start, stop, value, row):
     """
     n = start.shape[0]
     h = row.shape[0] - 1
-    parent = np.arange(n).astype(np.int64)
+    parent = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        parent[k] = k
     for r in range(1, h):
         i, i_end = row[r - 1], row[r]
         j, j_end = row[r], row[r + 1]
@@ -168,7 +177,7 @@ def run_components(start, stop, value, row):
                 j += 1
     comp = np.empty(n, dtype=np.int32)
     comp_label = np.empty(n, dtype=np.int32)
-    m = 0
+    m = np.int64(0)  # not the literal 0: see _resized
     for k in range(n):
         root = _find(parent, k)
         if root == k:  # roots are the smallest index of their set
@@ -177,7 +186,7 @@ def run_components(start, stop, value, row):
             m += 1
         else:
             comp[k] = comp[root]
-    return comp, comp_label[:m].copy()
+    return comp, _resized(comp_label, m, m)
 
 
 @_jit
@@ -235,12 +244,9 @@ def trace_rings(lab, count, flip):
     visited = np.zeros((h, w), dtype=np.bool_)
     vrow = np.empty(1 << 16, dtype=np.int32)
     vcol = np.empty(1 << 16, dtype=np.int32)
-    ring_ptr = np.empty(1 << 10, dtype=np.int64)
-    ring_comp = np.empty(1 << 10, dtype=np.int32)
-    ring_hole = np.empty(1 << 10, dtype=np.bool_)
-    nv = 0
+    ring = np.empty(3 << 10, dtype=np.int64)  # per ring: end of its vertices, component, hole (0/1)
+    nv = np.int64(0)  # not the literal 0: see _resized
     nr = 0
-    ring_ptr[0] = 0
     ncols = 0
     cols = np.empty(w, dtype=np.int64)
     for r in range(h):
@@ -294,8 +300,8 @@ def trace_rings(lab, count, flip):
                         nd = (d + 3) & 3
                     if nd != d:
                         if nv + 1 >= vrow.shape[0]:
-                            vrow = _grow(vrow, nv + 2)
-                            vcol = _grow(vcol, nv + 2)
+                            vrow = _resized(vrow, nv, 2 * vrow.shape[0])
+                            vcol = _resized(vcol, nv, 2 * vcol.shape[0])
                         vrow[nv] = y
                         vcol[nv] = x
                         nv += 1
@@ -321,13 +327,18 @@ def trace_rings(lab, count, flip):
                         vcol[p], vcol[q] = vcol[q], vcol[p]
                         p += 1
                         q -= 1
-                if nr + 1 >= ring_ptr.shape[0]:
-                    ring_ptr = _grow(ring_ptr, nr + 2)
-                    ring_comp = _grow(ring_comp, nr + 2)
-                    ring_hole = _grow(ring_hole, nr + 2)
-                ring_comp[nr] = cmp
-                ring_hole[nr] = area2 > 0
+                if 3 * nr + 3 > ring.shape[0]:
+                    ring = _resized(ring, 3 * nr, 2 * ring.shape[0])
+                ring[3 * nr] = nv
+                ring[3 * nr + 1] = cmp
+                ring[3 * nr + 2] = area2 > 0
                 nr += 1
-                ring_ptr[nr] = nv
-    return (vrow[:nv].copy(), vcol[:nv].copy(), ring_ptr[:nr + 1].copy(), ring_comp[:nr].copy(),
-            ring_hole[:nr].copy(), comp_label)
+    ring_ptr = np.empty(nr + 1, dtype=np.int64)
+    ring_comp = np.empty(nr, dtype=np.int32)
+    ring_hole = np.empty(nr, dtype=np.bool_)
+    ring_ptr[0] = 0
+    for k in range(nr):
+        ring_ptr[k + 1] = ring[3 * k]
+        ring_comp[k] = ring[3 * k + 1]
+        ring_hole[k] = ring[3 * k + 2] != 0
+    return _resized(vrow, nv, nv), _resized(vcol, nv, nv), ring_ptr, ring_comp, ring_hole, comp_label
