@@ -3,8 +3,9 @@
 Each measurement starts from an empty numba cache (a fresh temporary
 ``NUMBA_CACHE_DIR``), in processes of their own, as a new user's first run:
 
-1. cold ``indoortopo demo``: compiling what the rooms job needs (in parallel
-   worker processes, after saying so) and the job itself; target <= 25 s;
+1. cold ``indoortopo demo``: compiling what the rooms job needs (in parallel,
+   the command's process and a worker per further CPU, after saying so) and
+   the job itself; target <= 25 s;
 2. ``indoortopo compile`` from an empty cache, with the compile time of each
    kernel (wall and CPU seconds of its worker);
 3. warm ``indoortopo rooms`` on the bundled sample, end to end; target

@@ -144,9 +144,35 @@ def test_plan_shares_the_work_longest_first(monkeypatch):
     monkeypatch.setattr(_compile, "COST", {"a": 5.0, "b": 3.0, "c": 3.0, "d": 2.0})
     parts, longest = _compile._plan(["d", "c", "b", "a"], 2)
     assert parts == [["a", "d"], ["c", "b"]]  # ties keep the order given
-    assert longest == 7.0
+    assert longest == _compile._START + 7.0  # a worker starts late
     assert _compile.estimate(["a", "b", "c", "d"], 1) == 13.0
     assert _compile.estimate(["a", "b", "c", "d"], 2) == _compile._START + 7.0
+    # this process (first share) has started already: it takes more
+    monkeypatch.setattr(_compile, "_START", 2.0)
+    assert _compile._plan(["d", "c", "b", "a"], 2, here=True) == ([["a", "b"], ["c", "d"]], 8.0)
+    assert _compile.estimate(["a", "b", "c", "d"], 2, here=True) == 8.0
+
+
+@pytest.mark.slow
+def test_compile_here_shares_the_work_with_a_worker(tmp_path):
+    """With ``here`` this process compiles the first share (then loaded here), a worker the rest."""
+    names = ["topology._furniture._paint", "routing._kernels.trace", "routing._kernels.reset",
+             "topology._kernels._flat_pixels"]
+    code = textwrap.dedent(f"""
+        import json
+        from indoortopo import _compile
+        names = {names!r}
+        _compile.COST.update({{n: 5.0 for n in names}})  # each worth a worker: shares a, c and b, d
+        done = _compile.compile_kernels(names, processes=2, here=True)
+        here = [n for n in names if _compile._dispatcher(n).overloads]
+        print(json.dumps({{"done": sorted(done), "here": here, "cold": _compile.cold(names)}}))
+    """)
+    proc = _run(["-c", code], tmp_path / "cache")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.splitlines()[-1])
+    assert out["done"] == sorted(names)
+    assert out["here"] == [names[0], names[2]]  # the others only in the cache, from the worker
+    assert out["cold"] == []
 
 
 def test_groups_name_registered_modules():

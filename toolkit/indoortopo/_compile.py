@@ -10,8 +10,15 @@ signature each is called with), so that
   anything, that its kernels are not compiled yet (:func:`cold`), and say so
   before the wait (:func:`prepare`, called by the jobs);
 * ``indoortopo compile`` (:func:`compile_kernels`) compiles all of them ahead,
-  in parallel worker processes, each kernel on its own, so the first real run
-  finds the cache warm.
+  in parallel processes (worker processes, and this one for a share of its
+  own), each kernel on its own, so the first real run finds the cache warm.
+
+numba compiles a jitted function once per argument types, and a literal
+argument (``f(x, True)``, ``f(x, 1)``, a counter that starts as ``0``) is a
+type of its own: each literal value compiles a specialisation, and a counter
+is first typed as its literal during type inference, which compiles one
+nobody calls.  Kernels pass such arguments as variables (``np.bool_(True)``,
+``np.int64(0)``).
 
 A kernel's signature here must be the types it is called with: a call with
 other types compiles a specialisation of its own on first use (nothing
@@ -159,12 +166,12 @@ COST = {
     "topology._openings._shortest": 0.4,
     "topology._openings.fill_from_neighbours": 0.3, "topology._furniture._candidates": 2.3,
     "topology._furniture._pieces": 0.6,
-    "topology._furniture._paint": 0.1, "topology._trace.trace_rings": 3.5, "routing._kernels.bucket_dijkstra": 0.5,
+    "topology._furniture._paint": 0.1, "topology._trace.trace_rings": 2.7, "routing._kernels.bucket_dijkstra": 0.5,
     "routing._kernels.reset": 0.3, "routing._kernels.trace": 0.1, "routing._alternatives_kernels.search": 0.7,
     "routing._alternatives_kernels.path_cost": 0.3, "routing._alternatives_kernels.plateaus": 0.5,
     "routing._alternatives_kernels.ellipse": 0.1, "routing._alternatives_kernels.penalised_cost": 0.4,
-    "routing._alternatives_kernels.band_pixels": 0.7, "topology._doorways.door_lines": 3.4,
-    "topology._doorways._straighten": 3.8,
+    "routing._alternatives_kernels.band_pixels": 0.7, "topology._doorways.door_lines": 2.7,
+    "topology._doorways._straighten": 2.4,
     "topology._doorways._border": 0.4, "topology._doorways._borders": 0.2, "topology._scans._angle_sums": 1.7,
     "topology._scans._row_counts": 0.8,
     "topology._scans._room_stats": 2.7,
@@ -242,25 +249,30 @@ def _processes(processes, names):
     return max(1, min(int(processes), len(names)))
 
 
-def _plan(names, processes):
-    """Share ``names`` out among ``processes`` lists, longest first (LPT)."""
+def _plan(names, processes, here=False):
+    """Share ``names`` out among ``processes`` lists, longest first (LPT); and the seconds of the longest.
+
+    Each list but the first is a worker's, which starts :data:`_START`
+    seconds late; with ``here`` the first is compiled in this process,
+    which has started already.
+    """
     parts = [[] for _ in range(processes)]
-    load = [0.0] * processes
+    load = [0.0 if here and i == 0 else _START for i in range(processes)]
     for n in sorted(names, key=_cost, reverse=True):
         i = load.index(min(load))
         parts[i].append(n)
         load[i] += _cost(n)
-    return [p for p in parts if p], max(load)
+    return parts, max(load)
 
 
-def estimate(names, processes=None):
-    """Seconds that compiling ``names`` takes, about (with ``processes`` workers)."""
+def estimate(names, processes=None, *, here=False):
+    """Seconds that compiling ``names`` takes, about, with ``processes`` (``here``: see :func:`compile_kernels`)."""
     if not names:
         return 0.0
     p = _processes(processes, names)
     if p == 1:
         return sum(map(_cost, names))
-    return _START + _plan(names, p)[1]
+    return _plan(names, p, here)[1]
 
 
 def _python(python):
@@ -278,16 +290,19 @@ def _compile_here(name):
     return time.perf_counter() - t, time.process_time() - c
 
 
+def _attempt(name):
+    """Compile ``name`` in this process: ``(status, name, detail)`` as a worker reports it."""
+    try:
+        wall, cpu = _compile_here(name)
+    except Exception as exc:  # reported; the kernel then compiles on first use
+        return "fail", name, " ".join(f"{type(exc).__name__}: {exc}".split())
+    return "ok", name, f"{wall:.3f} {cpu:.3f}"
+
+
 def _worker(names):
     """Entry point of a worker process: compile ``names``, one status line each on stdout."""
     for name in names:
-        try:
-            wall, cpu = _compile_here(name)
-        except Exception as exc:  # reported to the parent; the kernel then compiles on first use
-            msg = " ".join(f"{type(exc).__name__}: {exc}".split())
-            print(f"fail {name} {msg}", flush=True)
-        else:
-            print(f"ok {name} {wall:.3f} {cpu:.3f}", flush=True)
+        print(" ".join(_attempt(name)), flush=True)
 
 
 def _env():
@@ -300,8 +315,12 @@ def _env():
     return env
 
 
-def _in_workers(parts, python, report, cancelled):
-    """Run one worker process per part; ``report(status, name, detail)`` per kernel; True if it ran."""
+def _in_workers(parts, python, report, cancelled, here=()):
+    """Run one worker process per part, and compile ``here`` in this process meanwhile.
+
+    ``report(status, name, detail)`` per kernel, always from this thread;
+    returns True if the workers ran.
+    """
     code = "import sys; from indoortopo._compile import _worker; _worker(sys.argv[1:])"
     try:
         procs = [subprocess.Popen([python, "-c", code, *part], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
@@ -323,21 +342,33 @@ def _in_workers(parts, python, report, cancelled):
     readers = [threading.Thread(target=read, args=(p,), daemon=True) for p in procs]
     for r in readers:
         r.start()
-    ended = 0
-    try:
-        while ended < len(procs):
+    ended = [0]
+
+    def take(wait):
+        """Report the workers' lines read so far; with ``wait``, until every worker has ended."""
+        while ended[0] < len(procs):
             with cond:
                 while not lines:
+                    if not wait:
+                        return
                     cond.wait(0.25)
                     if not lines and cancelled is not None and cancelled():
                         raise CancelledError("compiling the kernels was cancelled")
                 line = lines.pop(0)
             if line is None:
-                ended += 1
+                ended[0] += 1
                 continue
             status, name, detail = (line.split(" ", 2) + ["", ""])[:3]
             if status in ("ok", "fail"):
                 report(status, name, detail)
+
+    try:
+        for name in here:
+            if cancelled is not None and cancelled():
+                raise CancelledError("compiling the kernels was cancelled")
+            report(*_attempt(name))
+            take(False)
+        take(True)
     except BaseException:
         for p in procs:
             p.kill()
@@ -349,7 +380,7 @@ def _in_workers(parts, python, report, cancelled):
     return True
 
 
-def compile_kernels(names=None, *, processes=None, progress=None, python=None, cancelled=None):
+def compile_kernels(names=None, *, processes=None, progress=None, python=None, cancelled=None, here=False):
     """Compile the kernels ``names`` (default: all cold ones) into numba's cache, ahead of use.
 
     Parameters
@@ -370,6 +401,12 @@ def compile_kernels(names=None, *, processes=None, progress=None, python=None, c
     cancelled : callable, optional
         Polled while the workers compile; when it returns True they are
         stopped and :class:`~indoortopo.errors.CancelledError` is raised.
+    here : bool, default False
+        Compile one share in this process too, while ``processes - 1``
+        workers compile the rest: one process fewer to start, and the
+        kernels of that share are loaded here already (for a process that
+        runs them next; not for one that must stay responsive, such as
+        QGIS's).
 
     Returns
     -------
@@ -402,21 +439,17 @@ def compile_kernels(names=None, *, processes=None, progress=None, python=None, c
             return done
         p = _processes(processes, names)
         exe = _python(python)
-        if p > 1 and exe and estimate(names, p) < sum(map(_cost, names)):
-            parts, _ = _plan(names, p)
-            if _in_workers(parts, exe, report, cancelled) and all(n in done for n in names):
+        if p > 1 and exe and estimate(names, p, here=here) < sum(map(_cost, names)):
+            parts, _ = _plan(names, p, here)
+            mine, parts = (parts[0], parts[1:]) if here else ([], parts)
+            if _in_workers([q for q in parts if q], exe, report, cancelled, mine) and all(n in done for n in names):
                 return done
         for name in names:
             if name in done:
                 continue
             if cancelled is not None and cancelled():
                 raise CancelledError("compiling the kernels was cancelled")
-            try:
-                report("ok", name, "%.3f %.3f" % _compile_here(name))
-            except CancelledError:
-                raise
-            except Exception as exc:
-                report("fail", name, " ".join(f"{type(exc).__name__}: {exc}".split()))
+            report(*_attempt(name))
         return done
 
 
@@ -448,7 +481,7 @@ def _prepare(names, progress, processes):
     if not todo:
         return
     p = _processes(processes, todo) if _python(None) else 1
-    progress(0.0, MESSAGE.format(seconds=estimate(todo, p)))
+    progress(0.0, MESSAGE.format(seconds=estimate(todo, p, here=True)))
     last = [time.perf_counter(), 0.0]
 
     def every_few_seconds(fraction, message):  # a line now and then, not one per kernel
@@ -457,7 +490,7 @@ def _prepare(names, progress, processes):
             last[:] = now, fraction
             progress(0.0, f"preparing the kernels: {100 * fraction:.0f}% done")
 
-    compile_kernels(todo, processes=p, progress=every_few_seconds)
+    compile_kernels(todo, processes=p, progress=every_few_seconds, here=True)  # the job runs them next
 
 
 _EVERY = 5.0  # seconds between the progress lines of prepare (and at least 10 % more done)

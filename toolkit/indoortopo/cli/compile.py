@@ -32,8 +32,8 @@ def run(args, progress):
         return
     p = args.processes or os.cpu_count() or 1
     progress(0.0, f"compiling {len(todo)} of {total} kernels in {min(p, len(todo))} processes: "
-                  f"about {_compile.estimate(todo, p):.0f} s")
-    done = _compile.compile_kernels(todo, processes=p, progress=progress)
+                  f"about {_compile.estimate(todo, p, here=True):.0f} s")
+    done = _compile.compile_kernels(todo, processes=p, progress=progress, here=True)
     failed = {k: v for k, v in done.items() if isinstance(v, str)}
     progress(1.0, f"compiled {len(done) - len(failed)} kernels into {_compile.cache_dir()}"
                   + (f"; {len(failed)} could not be compiled ahead and compile on first use"
