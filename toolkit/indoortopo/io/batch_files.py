@@ -10,7 +10,6 @@ its output folder so that the tasks still running finish without writing.
 import contextlib
 import os
 import shutil
-import urllib.request
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -105,6 +104,8 @@ def download(url, folder):
     InputFileError
         The download failed.
     """
+    import urllib.request  # here: it loads http, ssl and email, which only a download needs (0.1 s a command)
+
     name = Path(url.split("?")[0]).name or "plan"
     target = Path(folder) / name
     try:
