@@ -96,22 +96,24 @@ def _candidates(free, limit, cand, first, last, chunks, t0, t1):
         anti_until = np.full(rows + cols, -1, dtype=np.int64)  # line c + r
         anti_short = np.zeros(rows + cols, dtype=np.bool_)
         n = 0
+        yes, no = np.bool_(True), np.bool_(False)  # variables: each literal argument compiles a callee of its own
+        zero, one, minus = np.int64(0), np.int64(1), np.int64(-1)
         for r in range(r0, r1):
             base = r * cols
             end = base + cols
             lo, hi = cols, 0
             f = base
             while True:
-                a = _skip(flat, words, f, end, True)  # a run of blocked pixels a..f-1
+                a = _skip(flat, words, f, end, yes)  # a run of blocked pixels a..f-1
                 if a == end:
                     break
-                f = _skip(flat, words, a + 1, end, False)
+                f = _skip(flat, words, a + 1, end, no)
                 if a == base or f == end or f - a > limit:
                     continue
                 for x in range(a - base, f - base):
-                    if (_short_line(free, r, x, 0, limit, col_until, col_short, x)
-                            and _short_line(free, r, x, 1, limit, diag_until, diag_short, x - r + rows)
-                            and _short_line(free, r, x, -1, limit, anti_until, anti_short, x + r)):
+                    if (_short_line(free, r, x, zero, limit, col_until, col_short, x)
+                            and _short_line(free, r, x, one, limit, diag_until, diag_short, x - r + rows)
+                            and _short_line(free, r, x, minus, limit, anti_until, anti_short, x + r)):
                         cand[r, x] = True
                         lo = min(lo, x)
                         hi = x + 1
@@ -144,11 +146,12 @@ def _pieces(labels, seen, first, last, extent, qr, qc, qroom, added):
     flat = seen.reshape(-1)
     words = flat[: flat.size - flat.size % 8].view(np.uint64)
     kept = 0
+    no = np.bool_(False)  # a variable: a literal argument compiles a _skip of its own
     for r in range(rows):
         base = r * cols
         c = first[r]
         while True:
-            c = _skip(flat, words, base + c, base + last[r], False) - base
+            c = _skip(flat, words, base + c, base + last[r], no) - base
             if c >= last[r]:
                 break
             seen[r, c] = False

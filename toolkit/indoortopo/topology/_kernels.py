@@ -117,10 +117,11 @@ def _chessboard_height(fp, nstrips, h):
     s = max(1, min(nstrips, n // 64))
     for i in nb.prange(s):
         _chamfer_strip(fp, h, 1 + (n * i) // s, 1 + (n * (i + 1)) // s)
+    top, up, down = np.int64(0), np.int64(-1), np.int64(1)  # variables: literals compile a callee each
     for i in range(s - 1, 0, -1):
-        _correct_across(h, 1 + (n * i) // s, 0, -1)
+        _correct_across(h, 1 + (n * i) // s, top, up)
     for i in range(1, s):
-        _correct_across(h, (n * i) // s, rows - 1, 1)
+        _correct_across(h, (n * i) // s, rows - 1, down)
     return h
 
 

@@ -245,14 +245,15 @@ def _chords(flat, words, stride, nlines, npos, lmin, lmax, reach, depth, beyond,
 @_jit
 def _find_chords(flat, words, stride, rows, cols, lmin, lmax, reach, depth, beyond, front, found, count, y0, y1):
     """Record the accepted chords of rows ``y0:y1`` of the mask in ``found`` and ``count`` (see :func:`_chords`)."""
+    yes, no = np.bool_(True), np.bool_(False)  # variables: a literal argument compiles a _skip of its own
     for y in range(y0, y1):  # bands of rows in threads (see _bands)
         p = y * stride
         end = p + cols
         while p < end:
-            p = _skip(flat, words, p, end, False)
+            p = _skip(flat, words, p, end, no)
             if p == end:
                 break
-            q = _skip(flat, words, p, end, True)
+            q = _skip(flat, words, p, end, yes)
             x1 = p - y * stride
             x2 = q - 1 - y * stride
             p = q
