@@ -152,7 +152,7 @@ RARE = ("topology._kernels.degree", "topology._kernels.basin_boundaries", "topol
 #: ``indoortopo compile`` prints them); for the estimate a job prints and for
 #: sharing the work between processes.  Kernels not listed count 1 s.
 COST = {
-    "topology._kernels._chessboard_height": 3.3, "topology._kernels.degree": 1.1, "topology._kernels._ascent": 1.4,
+    "topology._kernels._chessboard_height": 2.6, "topology._kernels.degree": 1.1, "topology._kernels._ascent": 1.4,
     "topology._kernels._flat_pixels": 0.2, "topology._kernels._label_kernels": 1.8,
     "topology._kernels._follow_chains": 0.5,
     "topology._kernels._basin_tables": 3.2, "topology._kernels.basin_boundaries": 1.5,
@@ -166,7 +166,7 @@ COST = {
     "topology._runs._touching": 0.2,
     "topology._openings._transpose_words": 1.6, "topology._openings._find_chords": 1.4,
     "topology._openings._shortest": 0.4,
-    "topology._openings.fill_from_neighbours": 0.3, "topology._furniture._candidates": 2.3,
+    "topology._openings.fill_from_neighbours": 0.3, "topology._furniture._candidates": 1.5,
     "topology._furniture._pieces": 0.6,
     "topology._furniture._paint": 0.1, "topology._trace.trace_rings": 2.7, "routing._kernels.bucket_dijkstra": 0.5,
     "routing._kernels.reset": 0.3, "routing._kernels.trace": 0.1, "routing._alternatives_kernels.search": 0.7,
